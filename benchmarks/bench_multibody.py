@@ -6,7 +6,7 @@ Measures, on one core:
    steady turn at 22 m/s -- the loop over N steps runs inside the MuJoCo bindings (a
    tight native loop, no Python per step); the tires are part of it (they run in
    MuJoCo's passive-force callback), and the callback alone is timed through ctypes;
-2. lkbench closed loop: ``lkbench.sim.simulate`` of ``lane_change`` with the cubic
+2. lkbench closed loop: ``lkbench.sim.loop.simulate`` of ``lane_change`` with the cubic
    controller (tires, speed control, sensors, controller, logging), plant build excluded;
 3. overhead of (2) over (1, with tires), real-time factor of (2);
 4. timestep convergence: J-turn (34 deg) steady yaw rate at the plant's timestep and at
@@ -27,12 +27,11 @@ from collections.abc import Callable
 
 import mujoco
 
-import lkbench.builtins  # noqa: F401
-from lkbench.config import load_scenario
 from lkbench.interfaces import Pose
-from lkbench.jturn import load_jturn, metrics
-from lkbench.jturn import simulate as simulate_jturn
-from lkbench.sim import RunSetup, simulate
+from lkbench.maneuvers.jturn import load_jturn, metrics
+from lkbench.maneuvers.jturn import simulate as simulate_jturn
+from lkbench.scenario.config import load_scenario
+from lkbench.sim.loop import RunSetup, simulate
 from lkbench.vehicle import tire
 from lkbench.vehicle.multibody import MultibodyOptions, MultibodyPlant
 from lkbench.vehicle.params import Perturbation

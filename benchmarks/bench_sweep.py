@@ -16,9 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from lkbench.dask_backend import DaskSubmitter
-from lkbench.sweep import run_sweep
-from lkbench.sweep_spec import load_sweep
+from lkbench.study.dask_backend import DaskSubmitter
+from lkbench.study.sweep import run_sweep
+from lkbench.study.sweep_spec import load_sweep
 
 SWEEP = """
 name = "bench"

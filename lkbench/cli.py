@@ -20,28 +20,33 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from lkbench.claims import CLAIM_NOTES
-from lkbench.config import SCENARIO_DIR, load_scenario, scenario_names
-from lkbench.dask_backend import DaskSubmitter
+from lkbench._version import __version__
+from lkbench.data import golden_file as shipped_golden_file
 from lkbench.errors import LkbenchError, RunFailed
-from lkbench.golden import compare, read_golden, tables_to_json, write_golden
-from lkbench.registry import CONTROLLERS, PLANTS, unknown_controller, unknown_plant
-from lkbench.report import write_results_doc
-from lkbench.reproduce import (
-    DOCS_DIR,
-    GOLDEN_FILE,
-    RESULTS_DIR,
+from lkbench.registry import (
+    CONTROLLERS,
+    PLANTS,
+    default_plant,
+    unknown_controller,
+    unknown_plant,
+)
+from lkbench.results import json_safe
+from lkbench.scenario.config import SCENARIO_DIR, load_scenario, scenario_names
+from lkbench.sim.loop import ProgressCallback, resolve_setup
+from lkbench.sim.runner import RunResult, metrics_table, run_one, write_comparison, write_run
+from lkbench.study.claims import CLAIM_NOTES
+from lkbench.study.dask_backend import DaskSubmitter
+from lkbench.study.golden import compare, read_golden, tables_to_json, write_golden
+from lkbench.study.report import write_results_doc
+from lkbench.study.reproduce import (
     TABLES,
     Reproduction,
     load_paper_sweeps,
     reproduce,
     reproduce_header,
 )
-from lkbench.results import json_safe
-from lkbench.runner import RunResult, metrics_table, run_one, write_run
-from lkbench.sim import ProgressCallback, default_plant, resolve_setup
-from lkbench.sweep import run_sweep, sweep_folder
-from lkbench.sweep_spec import SWEEP_DIR, load_sweep
+from lkbench.study.sweep import run_sweep, sweep_folder
+from lkbench.study.sweep_spec import SWEEP_DIR, load_sweep
 
 app = typer.Typer(
     help="lkbench: a benchmark for lateral (lane-keeping) control of cars.",
@@ -51,6 +56,23 @@ app = typer.Typer(
 )
 stdout = Console(width=None if sys.stdout.isatty() else 160)  # pipes: room for wide tables
 stderr = Console(stderr=True)
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        stdout.print(f"lkbench {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_print_version, is_eager=True,
+                     help="print the version of lkbench and exit"),
+    ] = False,
+) -> None:
+    """lkbench: a benchmark for lateral (lane-keeping) control of cars."""
 
 
 class LazyProgress:
@@ -125,7 +147,8 @@ def run(
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
 ) -> None:
-    """Run a scenario in closed loop and write DIR/<scenario>/<controller>/."""
+    """Run a scenario in closed loop and write DIR/<scenario>/<plant>/<controller>/ (and
+    DIR/<scenario>/<plant>/comparison.png when several controllers run)."""
     loaded = load_scenario(scenario, overrides)
     explicit = controller or ([loaded.spec.controller] if loaded.spec.controller else [])
     names = explicit or sorted(CONTROLLERS)
@@ -145,6 +168,8 @@ def run(
     finally:
         progress.close()
     folders = [write_run(result, out) for result in results]
+    if len(setups) > 1 and results:
+        folders.append(write_comparison(results, list(failures), out))
     if as_json:
         payload: dict[str, object] = {r.setup.controller: json_safe(r.metrics) for r in results}
         payload |= {name: {"status": "failed", "error": str(exc)} for name, exc in failures.items()}
@@ -220,27 +245,36 @@ def reproduce_command(
     cache: Annotated[
         Path, typer.Option(help="where the sweep records and time series are kept")
     ] = Path("runs") / "reproduce",
+    out: Annotated[
+        Path, typer.Option(help="where the tables, figures and golden metrics are written")
+    ] = Path("results"),
+    report: Annotated[
+        Path | None,
+        typer.Option(help="the Markdown report (default OUT/results.md; the project's page "
+                          "is docs/results.md)"),
+    ] = None,
     update_golden: Annotated[
-        bool, typer.Option("--update-golden", help="also rewrite results/golden/")
+        bool, typer.Option("--update-golden", help="also write OUT/golden/metrics.json")
     ] = False,
     overrides: Annotated[
         list[str] | None, typer.Option("--set", help="override a key in every run")
     ] = None,
 ) -> None:
     """Regenerate the paper's Tables 1-4, the J-turn, the designs and the standard
-    manoeuvres in results/, and docs/results.md."""
+    manoeuvres in OUT (default ./results) and the Markdown report."""
     start = time.perf_counter()
-    outcome = _reproduce_into(cache, RESULTS_DIR, workers, overrides)
+    outcome = _reproduce_into(cache, out, workers, overrides)
     wall = time.perf_counter() - start
-    write_results_doc(outcome.tables, DOCS_DIR / "results.md",
+    report_file = report if report is not None else out / "results.md"
+    write_results_doc(outcome.tables, report_file,
                       reproduce_header(outcome, wall, workers or os.cpu_count() or 1),
                       CLAIM_NOTES)
     if update_golden:
-        write_golden(outcome.tables, GOLDEN_FILE)
-        stdout.print(f"wrote {GOLDEN_FILE}")
-    stdout.print(f"tables in {RESULTS_DIR / 'tables'}, {len(outcome.figures)} figures under "
-                 f"{RESULTS_DIR}, report in {DOCS_DIR / 'results.md'} "
-                 f"({wall:.1f} s)")
+        golden = out / "golden" / "metrics.json"
+        write_golden(outcome.tables, golden)
+        stdout.print(f"wrote {golden}")
+    stdout.print(f"tables in {out / 'tables'}, {len(outcome.figures)} figures under "
+                 f"{out}, report in {report_file} ({wall:.1f} s)")
 
 
 @app.command()
@@ -255,15 +289,22 @@ def check(
         list[str] | None,
         typer.Option("--only", help=f"check only these tables ({', '.join(TABLES)})"),
     ] = None,
+    golden_file: Annotated[
+        Path | None,
+        typer.Option("--golden", help="golden metrics file (default: the one lkbench ships)"),
+    ] = None,
 ) -> None:
-    """Regenerate every metric from scratch and compare with results/golden/ (exit 1 if moved)."""
-    if not GOLDEN_FILE.exists():
-        raise LkbenchError(f"{GOLDEN_FILE}: file not found (run lkbench reproduce --update-golden)")
+    """Regenerate every metric from scratch and compare with the golden metrics (exit 1 if
+    moved)."""
+    golden_path = golden_file if golden_file is not None else shipped_golden_file()
+    if not golden_path.exists():
+        raise LkbenchError(f"{golden_path}: file not found (run lkbench reproduce "
+                           "--update-golden)")
     unknown = sorted(set(only or ()) - set(TABLES))
     if unknown:
         raise LkbenchError(f"--only: unknown table {unknown[0]!r} (known: {', '.join(TABLES)})")
     selected = tuple(only) if only else TABLES
-    golden = {k: v for k, v in read_golden(GOLDEN_FILE).items() if k in selected}
+    golden = {k: v for k, v in read_golden(golden_path).items() if k in selected}
     with tempfile.TemporaryDirectory(prefix="lkbench-check-") as scratch:
         outcome = _reproduce_into(Path(scratch) / "cache", Path(scratch) / "results", workers,
                                   overrides, selected)
@@ -271,10 +312,10 @@ def check(
     if diffs:
         for diff in diffs:
             stdout.print(f"moved: {diff}", markup=False, highlight=False, soft_wrap=True)
-        stdout.print(f"check failed: {len(diffs)} difference(s) from {GOLDEN_FILE}")
+        stdout.print(f"check failed: {len(diffs)} difference(s) from {golden_path}")
         raise SystemExit(1)
     count = sum(len(rows) for rows in golden.values())
-    stdout.print(f"check passed: {count} rows in {len(golden)} tables match {GOLDEN_FILE}")
+    stdout.print(f"check passed: {count} rows in {len(golden)} tables match {golden_path}")
 
 
 def _reproduce_into(
@@ -298,7 +339,7 @@ def jturn_command(
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
 ) -> None:
     """Open-loop J-turn on every model (paper Fig. 3): DIR/jturn/{jturn.json, fig3_jturn.png}."""
-    from lkbench.jturn import run_study
+    from lkbench.maneuvers.jturn import run_study
 
     target = out / Path(scenario).stem
     summary = run_study(scenario, target)
@@ -359,7 +400,7 @@ def design_command(
     as_json: Annotated[bool, typer.Option("--json", help="print the report as JSON")] = False,
 ) -> None:
     """Design an H∞ controller: γ_opt, γ, order, poles, verified H∞ norm; write Fig. 6."""
-    from lkbench import design
+    from lkbench.study import design
 
     loaded = load_scenario(scenario, overrides)
     context = design.scenario_context(loaded, controller)
@@ -388,7 +429,7 @@ def leaderboard_command(
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
 ) -> None:
     """Every registered controller on every scenario: OUT/leaderboard.{csv,md}."""
-    from lkbench import leaderboard
+    from lkbench.study import leaderboard
 
     controllers = sorted(CONTROLLERS)
     chosen_plant = plant or default_plant()
@@ -421,8 +462,8 @@ def render_command(
     ),
 ) -> None:
     """Offscreen video of a multibody run with its target lane (see docs/render.md)."""
-    from lkbench.render import RenderOptions, frame_count, load_replay, render_frames
-    from lkbench.video import video_writer, write_video
+    from lkbench.replay.render import RenderOptions, frame_count, load_replay, render_frames
+    from lkbench.replay.video import video_writer, write_video
 
     options = RenderOptions(fps, width, height, camera)
     options.check()
@@ -456,8 +497,6 @@ def list_names() -> None:
 
 def main() -> None:
     """Console-script entry point: one-line errors with exit code 2."""
-    import lkbench.builtins  # noqa: F401  (registers the built-in plants and controllers)
-
     try:
         app()
     except LkbenchError as exc:

@@ -1,94 +1,194 @@
 """Name -> factory registries for plants and controllers.
 
-A factory receives a context with everything it may need and returns an object that
-implements the ``Plant`` or ``Controller`` protocol. Modules register themselves with
-the decorators below; ``lkbench.builtins`` imports every built-in module once.
+A factory receives a context (``ControllerContext`` or ``PlantContext``) and returns an
+object that implements the ``Controller`` or ``Plant`` protocol. The built-in ones are
+listed here by module path and imported only when a run asks for them, so the closed
+loop imports no plant or controller that it does not run. Installed packages add their
+own through the entry-point groups ``lkbench.controllers`` and ``lkbench.plants``;
+a notebook or script adds one with :func:`register_controller` / :func:`register_plant`
+(registering a name again warns and replaces, so a re-run cell works).
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import sys
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+import warnings
+from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import entry_points
-from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Generic, TypeVar
 
+from lkbench.control.context import ControllerContext
 from lkbench.errors import LkbenchError
 from lkbench.interfaces import Controller, Plant
-from lkbench.vehicle.params import Perturbation, VehicleParams
+from lkbench.vehicle.context import PlantContext
 
-
-@dataclass(frozen=True)
-class ControllerContext:
-    """Inputs of a controller design.
-
-    ``vehicle`` is the *nominal* vehicle (controllers never see the perturbation);
-    ``speed`` [m/s] the scenario speed; ``preview_distance`` L [m]; ``control_dt`` [s]
-    the sample time of the controller; ``options`` the controller's own settings from
-    the scenario's ``[controllers.<name>]`` table; ``source`` the file they came from
-    (validate them with ``validate(Schema, options, source, "controllers.<name>")``).
-    """
-
-    vehicle: VehicleParams
-    speed: float
-    preview_distance: float
-    control_dt: float
-    options: Mapping[str, Any] = field(default_factory=dict)
-    source: str = "<options>"
-
-
-@dataclass(frozen=True)
-class PlantContext:
-    """Inputs of a plant: the vehicle file, the perturbation and the plant's options.
-
-    ``vehicle`` holds the nominal lumped parameters read from ``vehicle_file``;
-    ``options`` the scenario's ``[plants.<name>]`` table and ``source`` its file.
-    """
-
-    vehicle_file: Path
-    vehicle: VehicleParams
-    perturbation: Perturbation
-    options: Mapping[str, Any] = field(default_factory=dict)
-    source: str = "<options>"
-
+__all__ = [
+    "CONTROLLERS",
+    "CONTROLLER_TITLES",
+    "PLANTS",
+    "PLANT_PREFERENCE",
+    "ControllerContext",
+    "ControllerFactory",
+    "PlantContext",
+    "PlantFactory",
+    "build_controller",
+    "build_plant",
+    "controller_factory",
+    "default_plant",
+    "display_name",
+    "load_plugin",
+    "plant_factory",
+    "register_controller",
+    "register_plant",
+    "unknown_controller",
+    "unknown_plant",
+]
 
 ControllerFactory = Callable[[ControllerContext], Controller]
 PlantFactory = Callable[[PlantContext], Plant]
-FactoryT = TypeVar("FactoryT")
+FactoryT = TypeVar("FactoryT", bound=Callable[..., Any])
 
-CONTROLLERS: dict[str, ControllerFactory] = {}
-PLANTS: dict[str, PlantFactory] = {}
+_CONTROLLER_METHODS = ("reset", "update")
+_PLANT_METHODS = ("reset", "step")
+
+PLANT_PREFERENCE = ("multibody", "single_track")
+"""Most faithful first: the default plant is the first one available."""
+
+CONTROLLER_TITLES = {
+    "cubic": "Cubic curve",
+    "heading_hinf": "Heading angle",
+    "proposed_hinf": "Proposed",
+    "lqr": "LQR",
+    "pure_pursuit": "Pure pursuit",
+    "stanley": "Stanley",
+}
+"""Display names of the built-in controllers (the paper's names for its three)."""
 
 
-def _register(table: dict[str, Any], name: str) -> Callable[[FactoryT], FactoryT]:
-    def decorator(factory: FactoryT) -> FactoryT:
-        if name in table:
-            raise ValueError(f"{name!r} is registered twice")
-        table[name] = factory
+def display_name(controller: str) -> str:
+    """The name tables and figures show for ``controller`` (a plugin: its own name)."""
+    return CONTROLLER_TITLES.get(controller, controller)
+
+
+class RegistryWarning(UserWarning):
+    """A name was registered again; the new factory replaces the old one."""
+
+
+class Registry(Mapping[str, FactoryT], Generic[FactoryT]):
+    """Names -> factories; built-ins and entry points are imported on first use.
+
+    Iterating lists the names without importing any factory.
+    """
+
+    def __init__(self, kind: str, group: str, builtins: Mapping[str, str],
+                 methods: tuple[str, ...]) -> None:
+        self.kind = kind
+        self.methods = methods
+        self._group = group
+        self._lazy: dict[str, str] = dict(builtins)
+        self._loaded: dict[str, FactoryT] = {}
+        self._entry_points_read = False
+
+    def register(self, name: str, factory: FactoryT) -> None:
+        """Make ``factory`` available as ``name``; a different factory already there is
+        replaced with a :class:`RegistryWarning`."""
+        self._read_entry_points()
+        previous = self._loaded.get(name)
+        if (name in self._lazy or previous is not None) and previous is not factory:
+            warnings.warn(f"{self.kind} {name!r} was registered already; the new factory "
+                          "replaces it", RegistryWarning, stacklevel=3)
+        self._lazy.pop(name, None)
+        self._loaded[name] = factory
+
+    def __getitem__(self, name: str) -> FactoryT:
+        self._read_entry_points()
+        if name not in self._loaded:
+            if name not in self._lazy:
+                raise KeyError(name)
+            self._loaded[name] = _import_attribute(self._lazy.pop(name), self.kind)
+        return self._loaded[name]
+
+    def __iter__(self) -> Iterator[str]:
+        self._read_entry_points()
+        return iter(sorted({*self._lazy, *self._loaded}))
+
+    def __len__(self) -> int:
+        return len(list(iter(self)))
+
+    def __contains__(self, name: object) -> bool:
+        self._read_entry_points()
+        return name in self._lazy or name in self._loaded
+
+    def lookup(self, name: str) -> FactoryT:
+        """The factory of ``name``; an unknown name is a one-line ``LkbenchError``."""
+        try:
+            return self[name]
+        except KeyError:
+            known = ", ".join(self) or "none"
+            raise LkbenchError(f"unknown {self.kind} {name!r} (known: {known})") from None
+
+    def _read_entry_points(self) -> None:
+        if self._entry_points_read:
+            return
+        self._entry_points_read = True
+        for entry in entry_points(group=self._group):
+            if entry.name not in self._lazy and entry.name not in self._loaded:
+                self._lazy[entry.name] = entry.value
+
+
+CONTROLLERS: Registry[ControllerFactory] = Registry(
+    "controller",
+    "lkbench.controllers",
+    {
+        "cubic": "lkbench.control.cubic:make_cubic",
+        "heading_hinf": "lkbench.control.hinf:make_heading_hinf",
+        "lqr": "lkbench.control.lqr:make_lqr",
+        "proposed_hinf": "lkbench.control.hinf:make_proposed_hinf",
+        "pure_pursuit": "lkbench.control.pure_pursuit:make_pure_pursuit",
+        "stanley": "lkbench.control.stanley:make_stanley",
+    },
+    _CONTROLLER_METHODS,
+)
+PLANTS: Registry[PlantFactory] = Registry(
+    "plant",
+    "lkbench.plants",
+    {
+        "multibody": "lkbench.vehicle.multibody:make_multibody",
+        "single_track": "lkbench.vehicle.single_track:make_single_track",
+    },
+    _PLANT_METHODS,
+)
+
+
+def register_controller(name: str) -> Callable[[ControllerFactory], ControllerFactory]:
+    """Decorator: make a controller factory available under ``name``."""
+
+    def decorator(factory: ControllerFactory) -> ControllerFactory:
+        CONTROLLERS.register(name, factory)
         return factory
 
     return decorator
 
 
-def register_controller(name: str) -> Callable[[ControllerFactory], ControllerFactory]:
-    """Decorator: make a controller factory available under ``name``."""
-    return _register(CONTROLLERS, name)
-
-
 def register_plant(name: str) -> Callable[[PlantFactory], PlantFactory]:
     """Decorator: make a plant factory available under ``name``."""
-    return _register(PLANTS, name)
+
+    def decorator(factory: PlantFactory) -> PlantFactory:
+        PLANTS.register(name, factory)
+        return factory
+
+    return decorator
 
 
-def _lookup(table: Mapping[str, Any], kind: str, name: str) -> Any:
-    try:
-        return table[name]
-    except KeyError:
-        known = ", ".join(sorted(table)) or "none"
-        raise LkbenchError(f"unknown {kind} {name!r} (known: {known})") from None
+def default_plant() -> str:
+    """The most faithful plant that is available."""
+    for name in PLANT_PREFERENCE:
+        if name in PLANTS:
+            return name
+    raise LkbenchError("no plant is registered")
 
 
 def controller_factory(name: str) -> ControllerFactory:
@@ -99,28 +199,35 @@ def controller_factory(name: str) -> ControllerFactory:
     """
     if ":" in name:
         return load_plugin(name)
-    return _lookup(CONTROLLERS, "controller", name)
+    return CONTROLLERS.lookup(name)
+
+
+def plant_factory(name: str) -> PlantFactory:
+    """The factory registered as plant ``name``."""
+    return PLANTS.lookup(name)
+
+
+def build_controller(name: str, context: ControllerContext) -> Controller:
+    """Build controller ``name`` for ``context`` and check that it is a ``Controller``."""
+    return _checked(controller_factory(name)(context), "controller", name, _CONTROLLER_METHODS)
+
+
+def build_plant(name: str, context: PlantContext) -> Plant:
+    """Build plant ``name`` for ``context`` and check that it is a ``Plant``."""
+    return _checked(plant_factory(name)(context), "plant", name, _PLANT_METHODS)
 
 
 def load_plugin(spec: str) -> ControllerFactory:
     """Import ``module:attribute``; errors name the plugin and what is missing.
 
-    Like ``python -m``, the current directory is searched first.
+    Like ``python -m``, the current directory is searched first. A class is checked for
+    the ``Controller`` methods here, before any run.
     """
     if os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())
-    module_name, _, attribute = spec.partition(":")
-    if not module_name or not attribute:
-        raise LkbenchError(f"controller plugin {spec!r}: expected MODULE:ATTRIBUTE")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise LkbenchError(f"controller plugin {spec!r}: cannot import {module_name!r} "
-                           f"({exc})") from None
-    factory = getattr(module, attribute, None)
-    if not callable(factory):
-        raise LkbenchError(f"controller plugin {spec!r}: {module_name!r} has no callable "
-                           f"{attribute!r}")
+    factory: ControllerFactory = _import_attribute(spec, "controller plugin")
+    if inspect.isclass(factory):
+        _check_methods(factory, "controller", spec, _CONTROLLER_METHODS)
     return factory
 
 
@@ -128,7 +235,7 @@ def unknown_plant(name: str) -> str | None:
     """The one-line reason ``name`` is not a registered plant, or None if it is one."""
     if name in PLANTS:
         return None
-    return f"unknown plant {name!r} (known: {', '.join(sorted(PLANTS))})"
+    return f"unknown plant {name!r} (known: {', '.join(PLANTS)})"
 
 
 def unknown_controller(name: str) -> str | None:
@@ -136,7 +243,7 @@ def unknown_controller(name: str) -> str | None:
     imports), or None if it is one."""
     if is_known_controller(name):
         return None
-    return f"unknown controller {name!r} (known: {', '.join(sorted(CONTROLLERS))})"
+    return f"unknown controller {name!r} (known: {', '.join(CONTROLLERS)})"
 
 
 def is_known_controller(name: str) -> bool:
@@ -147,12 +254,28 @@ def is_known_controller(name: str) -> bool:
     return True
 
 
-def register_entry_points() -> None:
-    """Register the controllers that installed packages declare in ``lkbench.controllers``."""
-    for entry in entry_points(group="lkbench.controllers"):
-        if entry.name not in CONTROLLERS:
-            CONTROLLERS[entry.name] = entry.load()
+def _import_attribute(spec: str, kind: str) -> Any:
+    module_name, _, attribute = spec.partition(":")
+    if not module_name or not attribute:
+        raise LkbenchError(f"{kind} {spec!r}: expected MODULE:ATTRIBUTE")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise LkbenchError(f"{kind} {spec!r}: cannot import {module_name!r} ({exc})") from None
+    factory = getattr(module, attribute, None)
+    if not callable(factory):
+        raise LkbenchError(f"{kind} {spec!r}: {module_name!r} has no callable {attribute!r}")
+    return factory
 
 
-def plant_factory(name: str) -> PlantFactory:
-    return _lookup(PLANTS, "plant", name)
+def _check_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) -> None:
+    missing = [m for m in methods if not callable(getattr(obj, m, None))]
+    if missing:
+        needed = ", ".join(f"{m}()" for m in methods)
+        raise LkbenchError(f"{kind} {name!r} has no method {', '.join(missing)} "
+                           f"(a {kind} needs {needed})")
+
+
+def _checked(obj: Any, kind: str, name: str, methods: tuple[str, ...]) -> Any:
+    _check_methods(obj, kind, name, methods)
+    return obj

@@ -15,13 +15,13 @@ from typing import Any
 import mujoco
 import tomli_w
 
-import lkbench
+from lkbench._version import __version__
 
 
 def versions() -> dict[str, str]:
     """Versions that a result depends on."""
     return {
-        "lkbench": lkbench.__version__,
+        "lkbench": __version__,
         "mujoco": mujoco.__version__,
         "python": platform.python_version(),
     }

@@ -19,7 +19,7 @@ def test_run_writes_config_timeseries_metrics_and_figure(cli, tmp_path):
                  "--out", str(tmp_path), "--json")
     assert result.code == 0, result.err
     metrics = json.loads(result.out)
-    folder = tmp_path / "lane_change" / "cubic"
+    folder = tmp_path / "lane_change" / "single_track" / "cubic"
     assert json.loads((folder / "metrics.json").read_text()) == metrics
     assert set(metrics) == {"delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s",
                             "a_y_max_m_s2"}
@@ -40,7 +40,7 @@ def test_run_writes_config_timeseries_metrics_and_figure(cli, tmp_path):
 def test_resolved_config_reproduces_the_run(cli, tmp_path):
     first = cli("run", "circle_300", "-c", "cubic", "--plant", "single_track", "--json",
                 "--set", "noise.yaw_deg=1.0", "--seed", "5", "--out", str(tmp_path / "a"))
-    resolved = tmp_path / "a" / "circle_300" / "cubic" / "config.toml"
+    resolved = tmp_path / "a" / "circle_300" / "single_track" / "cubic" / "config.toml"
     second = cli("run", str(resolved), "--json", "--out", str(tmp_path / "b"))
     assert first.code == second.code == 0
     assert json.loads(first.out) == json.loads(second.out)
@@ -61,7 +61,7 @@ def test_resolved_config_keeps_a_relative_vehicle_file_reachable(cli, tmp_path):
     scenario.write_text(tomli_w.dumps(data))
     first = cli("run", str(scenario), "-c", "cubic", "--plant", "single_track", "--json",
                 "--out", str(tmp_path / "a"))
-    resolved = tmp_path / "a" / "short" / "cubic" / "config.toml"
+    resolved = tmp_path / "a" / "short" / "single_track" / "cubic" / "config.toml"
     assert Path(read_toml(resolved)["vehicle_file"]) == (tmp_path / "vehicle" / "vehicle.toml")
     second = cli("run", str(resolved), "--json", "--out", str(tmp_path / "b"))
     assert first.code == second.code == 0, second.err
@@ -87,7 +87,7 @@ def test_table_lists_every_registered_controller_by_default(cli, tmp_path):
     assert any("heading_hinf on single_track diverged" in line for line in failed)
     for name in CONTROLLERS:
         assert name in result.out
-        written = (tmp_path / "lane_change" / name / "metrics.json").exists()
+        written = (tmp_path / "lane_change" / "single_track" / name / "metrics.json").exists()
         reported = any(f" {name} on single_track diverged" in line for line in failed)
         assert written != reported, name
 

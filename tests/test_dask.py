@@ -11,9 +11,9 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from lkbench.dask_backend import DaskSubmitter  # noqa: E402
-from lkbench.sweep import RECORDS_FILE, read_records, run_sweep  # noqa: E402
-from lkbench.sweep_spec import load_sweep  # noqa: E402
+from lkbench.study.dask_backend import DaskSubmitter  # noqa: E402
+from lkbench.study.sweep import RECORDS_FILE, read_records, run_sweep  # noqa: E402
+from lkbench.study.sweep_spec import load_sweep  # noqa: E402
 
 SWEEP = """
 name = "dask_test"

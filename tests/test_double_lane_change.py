@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from lkbench.config import load_scenario
-from lkbench.gates import clearance
-from lkbench.maneuvers.double_lane_change import layout
-from lkbench.runner import run_one
-from lkbench.sim import RunSetup
+from lkbench.scenario.config import load_scenario
+from lkbench.scenario.double_lane_change import layout
+from lkbench.scenario.gates import clearance
+from lkbench.sim.loop import RunSetup
+from lkbench.sim.runner import run_one
 from lkbench.vehicle.footprint import load_footprint
 
 W = 1.78  # the sedan's overall width: wheel outer faces (tests/test_footprint.py)

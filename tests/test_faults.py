@@ -3,8 +3,8 @@
 import json
 from pathlib import Path
 
-from lkbench.sweep import MAX_ATTEMPTS, RECORDS_FILE, read_records, run_sweep
-from lkbench.sweep_spec import load_sweep
+from lkbench.study.sweep import MAX_ATTEMPTS, RECORDS_FILE, read_records, run_sweep
+from lkbench.study.sweep_spec import load_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 

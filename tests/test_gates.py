@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lkbench.gates import Gate, clearance, gate_metrics
+from lkbench.scenario.gates import Gate, clearance, gate_metrics
 from lkbench.vehicle.footprint import Footprint
 
 # deliberately asymmetric about the CG

@@ -4,7 +4,7 @@ import math
 
 import pandas as pd
 
-from lkbench.golden import compare, tables_to_json
+from lkbench.study.golden import compare, tables_to_json
 
 GOLDEN = {"table1": [{"controller": "cubic", "delta_max_deg": 1.0, "t_s_s": 2.5},
                      {"controller": "proposed_hinf", "delta_max_deg": 4.0, "t_s_s": None}]}

@@ -9,11 +9,11 @@ import control as ct
 import numpy as np
 import pytest
 
-from lkbench import design
 from lkbench.control import hinf, plants
 from lkbench.errors import ConfigError, LkbenchError
 from lkbench.interfaces import Measurement
 from lkbench.registry import ControllerContext, controller_factory
+from lkbench.study import design
 from lkbench.vehicle.params import load_vehicle_params
 
 SPEED = 22.0

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from lkbench.jturn import check_agreement, run_study
+from lkbench.maneuvers.jturn import check_agreement, run_study
 from lkbench.vehicle.params import load_vehicle_params
 
 

@@ -2,8 +2,8 @@
 
 import pandas as pd
 
-from lkbench.config import scenario_names
 from lkbench.registry import CONTROLLERS
+from lkbench.scenario.config import scenario_names
 
 
 def test_leaderboard_has_a_row_per_scenario_and_controller(cli, tmp_path):

@@ -21,7 +21,9 @@ from typer.testing import CliRunner
 from lkbench.cli import app
 from lkbench.control.plants import single_track_matrices
 from lkbench.errors import ConfigError, LkbenchError, RunFailed
+from lkbench.maneuvers.open_loop import ramp_step
 from lkbench.maneuvers.procedure import MANEUVER_DIR, load_maneuver, run_maneuver
+from lkbench.maneuvers.response import step_characteristics
 from lkbench.maneuvers.sine_with_dwell import (
     SineWithDwellSpec,
     completion_of_steer,
@@ -31,8 +33,6 @@ from lkbench.maneuvers.sine_with_dwell import (
 )
 from lkbench.maneuvers.steady_circular import gradients
 from lkbench.maneuvers.step_steer import StepSteerSpec, linear_amplitude_deg, step_metrics
-from lkbench.open_loop import ramp_step
-from lkbench.response import step_characteristics
 from lkbench.validation import read_toml
 from lkbench.vehicle.linear_response import linear_response
 from lkbench.vehicle.params import GRAVITY, load_vehicle_params

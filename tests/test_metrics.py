@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lkbench.metrics import MetricSettings, compute_metrics, settling_time
+from lkbench.sim.metrics import MetricSettings, compute_metrics, settling_time
 
 
 def _frame(t, offset, steer=None, yaw_rate=None, ay=None, curvature=None, station=None):

@@ -7,12 +7,11 @@ import math
 import numpy as np
 import pytest
 
-import lkbench.builtins  # noqa: F401
-from lkbench.config import load_scenario
 from lkbench.errors import ConfigError, LkbenchError
 from lkbench.interfaces import Pose
 from lkbench.registry import PlantContext, plant_factory
-from lkbench.sim import RunSetup, simulate
+from lkbench.scenario.config import load_scenario
+from lkbench.sim.loop import RunSetup, simulate
 from lkbench.vehicle.multibody import MultibodyOptions, MultibodyPlant
 from lkbench.vehicle.params import (
     DEFAULT_VEHICLE_FILE,

@@ -15,7 +15,8 @@ def test_example_plugin_runs_and_settles(cli, tmp_path, monkeypatch):
     assert result.code == 0, result.err
     metrics = json.loads(result.out)
     assert metrics["t_s_s"] is not None and metrics["t_s_s"] < 5.0
-    assert (tmp_path / "lane_change" / "examples.preview_pd_PreviewPD" / "metrics.json").exists()
+    folder = tmp_path / "lane_change" / "single_track" / "examples.preview_pd_PreviewPD"
+    assert (folder / "metrics.json").exists()
 
 
 def test_plugin_options_are_validated_with_file_and_key(cli, tmp_path, monkeypatch):

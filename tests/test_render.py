@@ -17,8 +17,8 @@ from PIL import Image, ImageSequence
 
 from lkbench.cli import main
 from lkbench.headless import prefer_egl
-from lkbench.render import RenderOptions, _draw_lane, frame_rows, load_replay, render_frames
-from lkbench.trajectory import TRAJECTORY_FILE, Trajectory
+from lkbench.replay.render import RenderOptions, _draw_lane, frame_rows, load_replay, render_frames
+from lkbench.replay.trajectory import TRAJECTORY_FILE, Trajectory
 from tests.test_bad_inputs import assert_clean_failure
 
 DURATION_S = 1.5
@@ -45,7 +45,7 @@ def runs(tmp_path_factory) -> Path:
 
 
 def multibody_run(runs: Path) -> Path:
-    return runs / "multibody" / "lane_change" / "cubic"
+    return runs / "multibody" / "lane_change" / "multibody" / "cubic"
 
 
 def is_lane_yellow(rgb: np.ndarray) -> np.ndarray:
@@ -62,7 +62,8 @@ def test_multibody_run_records_qpos_at_every_row(runs):
     # the chassis free joint moves forward with the car: 22 m/s
     travelled = trajectory.qpos[-1, 0] - trajectory.qpos[0, 0]
     assert travelled == pytest.approx(22.0 * series["time_s"].iloc[-1], rel=0.02)
-    assert not (runs / "single_track" / "lane_change" / "cubic" / TRAJECTORY_FILE).exists()
+    assert not (runs / "single_track" / "lane_change" / "single_track" / "cubic"
+                / TRAJECTORY_FILE).exists()
 
 
 def test_render_gif_frames_show_the_moving_car_and_the_lane_step(cli, runs, tmp_path):
@@ -158,7 +159,7 @@ def bad_run_dirs(runs: Path, tmp_path: Path) -> dict[str, tuple[Path, str]]:
     corrupt = tmp_path / "corrupt"
     shutil.copytree(good, corrupt)
     (corrupt / TRAJECTORY_FILE).write_text("not a zip")
-    single = runs / "single_track" / "lane_change" / "cubic"
+    single = runs / "single_track" / "lane_change" / "single_track" / "cubic"
     return {
         "not a run dir": (empty, f"{empty / 'config.toml'}: file not found"),
         "no trajectory": (no_trajectory, f"{no_trajectory / TRAJECTORY_FILE}: file not found"),
@@ -196,7 +197,7 @@ def test_gated_course_shows_its_cones_and_no_lane_edges(cli, tmp_path):
     result = cli("run", "iso3888_1_60", "--plant", "multibody", "-c", "pure_pursuit",
                  "--set", "duration_s=3.0", "--out", str(tmp_path))
     assert result.code == 0, result.err
-    replay = load_replay(tmp_path / "iso3888_1_60" / "pure_pursuit")
+    replay = load_replay(tmp_path / "iso3888_1_60" / "multibody" / "pure_pursuit")
     options = RenderOptions(fps=1.0, width=240, height=136, camera="chase")
     frames = list(render_frames(replay, options))
     assert len(frames) == 3

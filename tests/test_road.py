@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from lkbench.road import Arc, Clothoid, Line, Road, RoadPoint, Shift, chain, wrap_angle
+from lkbench.scenario.road import Arc, Clothoid, Line, Road, RoadPoint, Shift, chain, wrap_angle
 
 ORIGIN = RoadPoint(0.0, 0.0, 0.0, 0.0, 0.0)
 

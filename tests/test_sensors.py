@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from lkbench.interfaces import Pose
-from lkbench.road import Arc, Line, Road, RoadPoint, chain
-from lkbench.sensors import LaneReference, Sensors
+from lkbench.scenario.road import Arc, Line, Road, RoadPoint, chain
+from lkbench.scenario.sensors import LaneReference, Sensors
 
 ORIGIN = RoadPoint(0.0, 0.0, 0.0, 0.0, 0.0)
 STRAIGHT = Road(chain([partial(Line, 500.0)], ORIGIN))

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from lkbench.sweep import RECORDS_FILE, read_records, run_sweep
-from lkbench.sweep_spec import grid_points, load_sweep
+from lkbench.study.sweep import RECORDS_FILE, read_records, run_sweep
+from lkbench.study.sweep_spec import grid_points, load_sweep
 
 SWEEP = """
 name = "noise_test"
@@ -117,7 +117,7 @@ def test_killed_sweep_resumes_to_the_uninterrupted_table(tmp_path):
 
 
 def test_a_run_shared_by_two_sweeps_runs_once(tmp_path):
-    from lkbench.sweep import run_local, run_sweeps
+    from lkbench.study.sweep import run_local, run_sweeps
 
     first = _write(tmp_path, SWEEP)
     second = tmp_path / "other.toml"

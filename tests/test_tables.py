@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lkbench.tables import markdown_robustness, stiffness_label, table3, table4
+from lkbench.study.tables import markdown_robustness, stiffness_label, table3, table4
 
 
 def _rows(key, values, controllers=("cubic", "proposed_hinf"), seeds=(0,)):

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import math
 
+from lkbench.control.context import ControllerContext
 from lkbench.interfaces import Measurement
-from lkbench.registry import ControllerContext, register_controller
 from lkbench.validation import StrictModel, validate
 
 
@@ -53,7 +53,6 @@ class CubicCurveController:
         )
 
 
-@register_controller("cubic")
 def make_cubic(context: ControllerContext) -> CubicCurveController:
     validate(CubicOptions, context.options, context.source, "controllers.cubic")
     return CubicCurveController(context.vehicle.wheelbase)

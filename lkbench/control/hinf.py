@@ -29,10 +29,10 @@ import numpy as np
 from pydantic import Field
 
 from lkbench.control import plants
+from lkbench.control.context import ControllerContext
 from lkbench.control.lmi import SynthesisOptions, SynthesisResult, synthesize
 from lkbench.errors import LkbenchError
 from lkbench.interfaces import Measurement
-from lkbench.registry import ControllerContext
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle.params import VehicleParams
 

@@ -24,8 +24,8 @@ import numpy as np
 from pydantic import Field
 from scipy.linalg import expm, solve_discrete_are
 
+from lkbench.control.context import ControllerContext
 from lkbench.interfaces import Measurement
-from lkbench.registry import ControllerContext, register_controller
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle.params import VehicleParams
 
@@ -105,7 +105,6 @@ class LqrController:
         return float(-self.gain @ x) + ff
 
 
-@register_controller("lqr")
 def make_lqr(context: ControllerContext) -> LqrController:
     options = validate(LqrOptions, context.options, context.source, "controllers.lqr")
     return LqrController(context.vehicle, context.speed, context.control_dt, options)

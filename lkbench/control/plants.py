@@ -23,6 +23,7 @@ import control as ct
 import numpy as np
 
 from lkbench.control import weights
+from lkbench.vehicle.linear_response import single_track_matrices
 from lkbench.vehicle.params import VehicleParams
 
 OffsetPoint = Literal["cg", "preview"]
@@ -45,25 +46,6 @@ class GeneralizedPlant:
     ncon: int
 
 
-def single_track_matrices(vehicle: VehicleParams, speed: float) -> tuple[np.ndarray, np.ndarray]:
-    """Linear single-track model d/dt [v, γ] = A [v, γ] + B δ at forward speed u [m/s].
-
-    Per-tire cornering stiffness, two tires per axle: m(v' + uγ) = 2(F_f + F_r),
-    I_z γ' = 2(a F_f − b F_r), F_f = C_f (δ − (v + aγ)/u), F_r = C_r (bγ − v)/u.
-    """
-    if not speed > 0.0:
-        raise ValueError(f"design speed must be > 0 m/s (got {speed})")
-    m, iz, a, b = vehicle.mass, vehicle.yaw_inertia, vehicle.a, vehicle.b
-    cf, cr = vehicle.cornering_stiffness_front, vehicle.cornering_stiffness_rear
-    u = speed
-    a_mat = np.array(
-        [
-            [-2 * (cf + cr) / (m * u), -u - 2 * (a * cf - b * cr) / (m * u)],
-            [-2 * (a * cf - b * cr) / (iz * u), -2 * (a**2 * cf + b**2 * cr) / (iz * u)],
-        ]
-    )
-    b_mat = np.array([[2 * cf / m], [2 * a * cf / iz]])
-    return a_mat, b_mat
 
 
 def proposed_model(

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 
+from lkbench.control.context import ControllerContext
 from lkbench.interfaces import Measurement
-from lkbench.registry import ControllerContext, register_controller
 from lkbench.validation import StrictModel, validate
 
 
@@ -41,7 +41,6 @@ class PurePursuitController:
                                      self.wheelbase)
 
 
-@register_controller("pure_pursuit")
 def make_pure_pursuit(context: ControllerContext) -> PurePursuitController:
     validate(PurePursuitOptions, context.options, context.source, "controllers.pure_pursuit")
     return PurePursuitController(context.vehicle.wheelbase)

@@ -12,8 +12,8 @@ import math
 
 from pydantic import Field
 
+from lkbench.control.context import ControllerContext
 from lkbench.interfaces import Measurement
-from lkbench.registry import ControllerContext, register_controller
 from lkbench.validation import StrictModel, validate
 
 
@@ -41,7 +41,6 @@ class StanleyController:
         return psi + math.atan(self.gain * front_offset / (self.softening + measurement.speed))
 
 
-@register_controller("stanley")
 def make_stanley(context: ControllerContext) -> StanleyController:
     options = validate(StanleyOptions, context.options, context.source, "controllers.stanley")
     return StanleyController(context.vehicle.a, options)

@@ -17,12 +17,12 @@ from typing import Annotated, Any, Literal
 import pandas as pd
 from pydantic import Field, model_validator
 
-from lkbench.config import SCENARIO_DIR, resolve_named_file
 from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import VehicleState
-from lkbench.open_loop import ModelSpec, SteeringProfile, simulate_open_loop
+from lkbench.maneuvers.open_loop import ModelSpec, SteeringProfile, simulate_open_loop
 from lkbench.registry import PlantContext, plant_factory, unknown_plant
 from lkbench.results import write_directory_atomically, write_json
+from lkbench.scenario.config import SCENARIO_DIR, resolve_named_file
 from lkbench.validation import StrictModel, read_toml, validate
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.vehicle_file import resolve_vehicle_file
@@ -111,7 +111,7 @@ def run_open_loop(
     stop_when: Callable[[VehicleState], bool] | None = None,
 ) -> pd.DataFrame:
     """One open-loop run of an ``OpenLoopSpec`` manoeuvre: its vehicle, test speed and
-    sampling, ``profile`` for ``duration`` [s] (``lkbench.open_loop.simulate_open_loop``)."""
+    sampling, ``profile`` for ``duration`` [s] (``open_loop.simulate_open_loop``)."""
     spec: OpenLoopSpec = maneuver.spec
     return simulate_open_loop(model, maneuver.vehicle_file, spec.speed_m_s, profile, duration,
                               spec.sample_time_s, str(maneuver.path), stop_when)

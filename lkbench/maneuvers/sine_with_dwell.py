@@ -37,6 +37,7 @@ from scipy.signal import find_peaks
 
 from lkbench.errors import RunFailed
 from lkbench.interfaces import VehicleState
+from lkbench.maneuvers.open_loop import ModelSpec, SteeringProfile, ramp_step
 from lkbench.maneuvers.procedure import (
     Maneuver,
     OpenLoopSpec,
@@ -46,7 +47,6 @@ from lkbench.maneuvers.procedure import (
     register_procedure,
     run_open_loop,
 )
-from lkbench.open_loop import ModelSpec, SteeringProfile, ramp_step
 from lkbench.results import json_safe
 from lkbench.vehicle.params import GRAVITY
 

@@ -29,8 +29,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 from pydantic import Field, model_validator
 
-from lkbench.config import Scenario, scenario_from_dict
 from lkbench.errors import ConfigError, RunFailed
+from lkbench.maneuvers.open_loop import ModelSpec
 from lkbench.maneuvers.procedure import (
     Maneuver,
     Positive,
@@ -39,10 +39,10 @@ from lkbench.maneuvers.procedure import (
     failure_context,
     register_procedure,
 )
-from lkbench.open_loop import ModelSpec
 from lkbench.registry import unknown_controller
 from lkbench.results import json_safe
-from lkbench.sim import RunSetup, simulate
+from lkbench.scenario.config import Scenario, scenario_from_dict
+from lkbench.sim.loop import RunSetup, simulate
 from lkbench.vehicle.params import GRAVITY, load_vehicle_params
 
 LEAD_IN_M = 30.0

@@ -9,7 +9,7 @@ runs: each run scales the amplitude by target / measured steady a_y until they a
 within ``amplitude_tolerance``. Both turn directions by default.
 
 Metrics per direction (times from the instant the steering-wheel angle reaches 50 % of
-its amplitude; see ``lkbench.response``): steady-state yaw-rate and lateral-acceleration
+its amplitude; see ``lkbench.maneuvers.response``): steady-state yaw-rate and lateral-acceleration
 gains per steering-wheel angle, response times (90 %), peak response times, overshoots,
 the steady sideslip angle.
 """
@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from pydantic import Field, model_validator
 
 from lkbench.errors import RunFailed
+from lkbench.maneuvers.open_loop import ModelSpec, ramp_step
 from lkbench.maneuvers.procedure import (
     Maneuver,
     OpenLoopSpec,
@@ -34,8 +35,7 @@ from lkbench.maneuvers.procedure import (
     register_procedure,
     run_open_loop,
 )
-from lkbench.open_loop import ModelSpec, ramp_step
-from lkbench.response import step_characteristics
+from lkbench.maneuvers.response import step_characteristics
 from lkbench.results import json_safe
 from lkbench.vehicle.params import VehicleParams, load_vehicle_params
 

@@ -27,9 +27,9 @@ from pydantic import Field
 
 from lkbench.errors import LkbenchError, RunFailed
 from lkbench.interfaces import Pose, VehicleState
-from lkbench.registry import PlantContext, register_plant
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle import tire
+from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.mjcf import WHEELS, build_model, lumped_inertia
 from lkbench.vehicle.params import Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
@@ -395,7 +395,6 @@ def _options(context: PlantContext) -> MultibodyOptions:
     return validate(MultibodyOptions, context.options, context.source, "plants.multibody")
 
 
-@register_plant("multibody")
 def make_multibody(context: PlantContext) -> MultibodyPlant:
     """Factory: the multi-body plant of ``context.vehicle_file`` with the perturbation."""
     return MultibodyPlant(VehicleFile(context.vehicle_file), context.perturbation,

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pydantic import Field
 
 from lkbench.interfaces import Pose, VehicleState
-from lkbench.registry import PlantContext, register_plant
 from lkbench.validation import StrictModel, validate
+from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.params import VehicleParams
 
 
@@ -115,7 +115,6 @@ def steady_state_yaw_rate(params: VehicleParams, speed: float, delta: float) -> 
     return speed * delta / (params.wheelbase + params.understeer_gradient * speed**2)
 
 
-@register_plant("single_track")
 def make_single_track(context: PlantContext) -> SingleTrackPlant:
     options = validate(
         SingleTrackOptions, context.options, context.source, "plants.single_track"

@@ -11,10 +11,13 @@ from pathlib import Path
 
 from pydantic import Field
 
+from lkbench.data import default_vehicle_file, vehicle_dir
 from lkbench.validation import StrictModel, read_toml, validate
 
-VEHICLE_DIR = Path(__file__).resolve().parents[2] / "vehicle_mjcf"
-DEFAULT_VEHICLE_FILE = VEHICLE_DIR / "vehicle.toml"
+VEHICLE_DIR = vehicle_dir()
+"""Folder of the vehicle files shipped with lkbench."""
+DEFAULT_VEHICLE_FILE = default_vehicle_file()
+"""The vehicle a scenario gets when it names none."""
 
 
 def resolve_vehicle_file(value: str | None, base_dir: Path) -> Path:

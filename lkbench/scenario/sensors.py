@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lkbench.interfaces import Measurement, Pose
-from lkbench.road import Road, wrap_angle
+from lkbench.scenario.road import Road, wrap_angle
 
 
 @dataclass(frozen=True)

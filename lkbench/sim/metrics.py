@@ -14,7 +14,7 @@ Definitions (docs/metrics.md gives the reasoning):
 - ``delta_std_deg``, ``y_e_mean_m``: standard deviation of the road-wheel angle and mean
   lateral offset of the CG over the steady window (lane station >= ``steady_from_m``);
   the offset is signed positive towards the *outside* of the curve.
-- On a gated course (ISO 3888-1): ``lkbench.gates.gate_metrics`` (gates passed,
+- On a gated course (ISO 3888-1): ``lkbench.scenario.gates.gate_metrics`` (gates passed,
   clearances to the cone lines, deviations from the gate centres, entry speed) and
   ``steering_wheel_max_deg``, the peak road-wheel angle times the steering ratio.
 """
@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from lkbench.config import Scenario
-from lkbench.gates import Gate, gate_metrics
+from lkbench.scenario.config import Scenario
+from lkbench.scenario.gates import Gate, gate_metrics
 from lkbench.vehicle.footprint import Footprint, load_footprint
 from lkbench.vehicle.params import load_vehicle_params
 

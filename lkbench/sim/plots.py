@@ -9,23 +9,23 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from lkbench.gates import Gate
-from lkbench.road import Road
-
-
-def lane_polyline(road: Road, stations: np.ndarray, shifts: np.ndarray) -> np.ndarray:
-    """(N, 2) global X, Y [m] of the target lane centre at the given stations and shifts."""
-    points = [road.at(float(s)) for s in stations]
-    return np.array(
-        [(p.x - d * np.sin(p.heading), p.y + d * np.cos(p.heading)) for p, d in zip(
-            points, shifts, strict=True)]
-    )
+from lkbench.scenario.gates import Gate
+from lkbench.scenario.road import Road, lane_polyline
 
 
 def plot_runs(runs: dict[str, pd.DataFrame], road: Road, title: str, path: Path,
-              gates: Sequence[Gate] = ()) -> None:
-    """One figure comparing runs (label -> time series) on the same scenario, as PNG;
-    the cone lines of ``gates`` (a gated course) are drawn on the path."""
+              gates: Sequence[Gate] = (), left_out: Sequence[str] = ()) -> None:
+    """:func:`run_figure` written to ``path`` as PNG."""
+    run_figure(runs, road, title, gates, left_out).savefig(path, dpi=110)
+
+
+def run_figure(runs: dict[str, pd.DataFrame], road: Road, title: str,
+               gates: Sequence[Gate] = (), left_out: Sequence[str] = ()) -> Figure:
+    """One figure comparing runs (label -> time series) on the same scenario.
+
+    The cone lines of ``gates`` (a gated course) are drawn on the path; ``left_out``
+    names runs that are not drawn (failed ones), and the figure says so.
+    """
     fig = Figure(figsize=(11, 7.5), layout="constrained")
     axes = fig.subplots(2, 2)
     ax_path, ax_offset, ax_steer, ax_yaw = axes.ravel()
@@ -50,5 +50,7 @@ def plot_runs(runs: dict[str, pd.DataFrame], road: Road, title: str, path: Path,
     for ax in axes.ravel():
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
+    if left_out:
+        title += "\nnot shown (run failed): " + ", ".join(left_out)
     fig.suptitle(title)
-    fig.savefig(path, dpi=110)
+    return fig

@@ -1,8 +1,8 @@
 """Scenario files: schema, loading, ``--set`` overrides and conversion to run objects.
 
-A scenario is a TOML file (see ``scenarios/`` and README). Validation is strict: unknown
-keys, wrong types, non-finite numbers and out-of-range values are errors that name the
-file and the dotted key.
+A scenario is a TOML file (the shipped ones: ``scenarios/``; see README). Validation is
+strict: unknown keys, wrong types, non-finite numbers and out-of-range values are errors
+that name the file and the dotted key.
 """
 
 from __future__ import annotations
@@ -17,15 +17,19 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
+from lkbench.data import scenario_dir
 from lkbench.errors import ConfigError, LkbenchError
-from lkbench.maneuvers.double_lane_change import DoubleLaneChange, layout
-from lkbench.road import Arc, Clothoid, Line, Road, RoadPoint, Segment, Shift, chain
+from lkbench.scenario.double_lane_change import DoubleLaneChange, layout
+from lkbench.scenario.road import Arc, Clothoid, Line, Road, RoadPoint, Segment, Shift, chain
+from lkbench.scenario.sensors import LaneReference
 from lkbench.validation import StrictModel, read_toml, tomllib, validate
+from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.footprint import load_footprint
-from lkbench.vehicle.params import VEHICLE_DIR, Perturbation
+from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.vehicle_file import resolve_vehicle_file
 
-SCENARIO_DIR = VEHICLE_DIR.parent / "scenarios"
+SCENARIO_DIR = scenario_dir()
+"""Folder of the scenario files shipped with lkbench (names resolve here)."""
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -90,7 +94,7 @@ class RoadSpec(StrictModel):
 
 class DoubleLaneChangeSpec(StrictModel):
     """ISO 3888-1 cone layout and path, generated from the vehicle's width
-    (``lkbench.maneuvers.double_lane_change``); replaces ``[road]``."""
+    (``lkbench.scenario.double_lane_change``); replaces ``[road]``."""
 
     lane_offset_m: Positive = 3.5
     """Section 3's right-hand cone line to the left of section 1's [m]."""
@@ -223,6 +227,22 @@ class Scenario:
             0.0, road.start_x_m, road.start_y_m, math.radians(road.start_heading_deg), 0.0
         )
         return Road(chain([seg.build for seg in road.segments], origin))
+
+    def lane_reference(self) -> LaneReference:
+        """The target lane: the road, shifted by the lane step from its time on."""
+        step = self.spec.lane_step
+        return LaneReference(self.build_road(), step.time_s if step else None,
+                             step.offset_m if step else 0.0)
+
+    def plant_context(self, plant: str) -> PlantContext:
+        """What the plant named ``plant`` of a run of this scenario is built from."""
+        return PlantContext(
+            vehicle_file=self.vehicle_file,
+            vehicle=load_vehicle_params(self.vehicle_file),
+            perturbation=self.spec.perturbation.to_perturbation(),
+            options=self.spec.plants.get(plant, {}),
+            source=self.source,
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario (defaults filled in), ready to be written as TOML."""

@@ -28,13 +28,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from lkbench.config import Scenario, scenario_from_dict
 from lkbench.errors import LkbenchError
-from lkbench.gates import Gate
-from lkbench.plots import lane_polyline
-from lkbench.sensors import LaneReference
-from lkbench.sim import lane_reference, plant_context
-from lkbench.trajectory import TRAJECTORY_FILE, Trajectory
+from lkbench.replay.trajectory import TRAJECTORY_FILE, Trajectory
+from lkbench.scenario.config import Scenario, scenario_from_dict
+from lkbench.scenario.gates import Gate
+from lkbench.scenario.road import lane_polyline
+from lkbench.scenario.sensors import LaneReference
 from lkbench.validation import read_toml
 from lkbench.vehicle.multibody import replay_model
 
@@ -108,11 +107,11 @@ def load_replay(run_dir: Path) -> Replay:
                            "has a motion to replay (lkbench run --plant multibody)")
     path = run_dir / TRAJECTORY_FILE
     trajectory = Trajectory.load(path)
-    model = replay_model(plant_context(scenario, "multibody"))
+    model = replay_model(scenario.plant_context("multibody"))
     if trajectory.qpos.shape[1] != model.nq:
         raise LkbenchError(f"{path}: qpos has {trajectory.qpos.shape[1]} columns but the "
                            f"model of {config} has nq = {model.nq}")
-    return Replay(scenario, lane_reference(scenario), model, trajectory)
+    return Replay(scenario, scenario.lane_reference(), model, trajectory)
 
 
 def frame_rows(time_s: np.ndarray, fps: float) -> np.ndarray:

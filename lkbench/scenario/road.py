@@ -356,3 +356,12 @@ def chain(builders: list[SegmentBuilder], origin: RoadPoint) -> list[Segment]:
         end = seg.at(seg.length)
         start = RoadPoint(end.s, end.x, end.y, end.heading, end.curvature)
     return segments
+
+
+def lane_polyline(road: Road, stations: np.ndarray, shifts: np.ndarray) -> np.ndarray:
+    """(N, 2) global X, Y [m] of the target lane centre at the given stations and shifts."""
+    points = [road.at(float(s)) for s in stations]
+    return np.array(
+        [(p.x - d * np.sin(p.heading), p.y + d * np.cos(p.heading)) for p, d in zip(
+            points, shifts, strict=True)]
+    )

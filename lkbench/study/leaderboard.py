@@ -12,9 +12,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from lkbench.config import SCENARIO_DIR, scenario_names
-from lkbench.sweep import ProgressCallback, aggregate_table, read_records, run_sweeps, sweep_folder
-from lkbench.sweep_spec import Sweep, SweepSpec, expand_sweep
+from lkbench.scenario.config import SCENARIO_DIR, scenario_names
+from lkbench.study.sweep import (
+    ProgressCallback,
+    aggregate_table,
+    read_records,
+    run_sweeps,
+    sweep_folder,
+)
+from lkbench.study.sweep_spec import Sweep, SweepSpec, expand_sweep
 
 KEY_METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2",
                "y_e_mean_m", "gates_passed", "min_clearance_m")

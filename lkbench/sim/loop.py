@@ -1,7 +1,7 @@
 """The closed loop: plant -> sensors -> controller -> steering limits -> plant.
 
 One run is a pure function of (scenario, plant, controller, seed): it returns the
-logged time series; the metrics are computed from it (``lkbench.metrics``).
+logged time series; the metrics are computed from it (``lkbench.sim.metrics``).
 Each control period of ``1/rate_hz`` seconds: the sensors read the current state,
 the controller returns a road-wheel angle, the steering limits act on it and the
 plant advances by one period holding that angle.
@@ -16,20 +16,17 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-import lkbench.builtins
-from lkbench.config import Scenario
 from lkbench.errors import LkbenchError, RunFailed
 from lkbench.interfaces import Plant, Pose, VehicleState
 from lkbench.registry import (
-    PLANTS,
     ControllerContext,
-    PlantContext,
-    controller_factory,
-    plant_factory,
+    build_controller,
+    build_plant,
+    default_plant,
 )
-from lkbench.sensors import LaneReference, Sensors
-from lkbench.steering import SteeringLimiter
-from lkbench.vehicle.params import load_vehicle_params
+from lkbench.scenario.config import Scenario
+from lkbench.scenario.sensors import Sensors
+from lkbench.sim.steering import SteeringLimiter
 
 ProgressCallback = Callable[[int, int], None]
 """Called as progress(steps_done, steps_total)."""
@@ -54,14 +51,6 @@ class RunSetup:
     seed: int
 
 
-def default_plant() -> str:
-    """The most faithful plant that is registered."""
-    for name in lkbench.builtins.PLANT_PREFERENCE:
-        if name in PLANTS:
-            return name
-    raise LkbenchError("no plant is registered")
-
-
 def resolve_setup(
     scenario: Scenario, controller: str | None, plant: str | None, seed: int | None
 ) -> RunSetup:
@@ -76,28 +65,6 @@ def resolve_setup(
     )
 
 
-def plant_context(scenario: Scenario, plant: str) -> PlantContext:
-    """What the plant named ``plant`` of a run of ``scenario`` is built from."""
-    spec = scenario.spec
-    return PlantContext(
-        vehicle_file=scenario.vehicle_file,
-        vehicle=load_vehicle_params(scenario.vehicle_file),
-        perturbation=spec.perturbation.to_perturbation(),
-        options=spec.plants.get(plant, {}),
-        source=scenario.source,
-    )
-
-
-def lane_reference(scenario: Scenario) -> LaneReference:
-    """The target lane of ``scenario``: its road, shifted by the lane step from its time."""
-    step = scenario.spec.lane_step
-    return LaneReference(
-        scenario.build_road(),
-        step.time_s if step else None,
-        step.offset_m if step else 0.0,
-    )
-
-
 def simulate(
     scenario: Scenario,
     setup: RunSetup,
@@ -109,11 +76,12 @@ def simulate(
     ``observer``, if given, sees the plant at every row's time (e.g. to record its motion).
     """
     spec = scenario.spec
-    context = plant_context(scenario, setup.plant)
+    context = scenario.plant_context(setup.plant)
     nominal = context.vehicle
-    plant = plant_factory(setup.plant)(context)
+    plant = build_plant(setup.plant, context)
     dt = scenario.control_dt
-    controller = controller_factory(setup.controller)(
+    controller = build_controller(
+        setup.controller,
         ControllerContext(
             vehicle=nominal,
             speed=spec.speed_m_s,
@@ -123,7 +91,7 @@ def simulate(
             source=scenario.source,
         )
     )
-    lane = lane_reference(scenario)
+    lane = scenario.lane_reference()
     sensors = Sensors(
         lane,
         spec.control.preview_distance_m,

@@ -24,9 +24,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lkbench.config import Scenario
 from lkbench.control import hinf, plants
 from lkbench.registry import ControllerContext
+from lkbench.scenario.config import Scenario
 from lkbench.vehicle.params import load_vehicle_params
 
 _OUTPUTS = {"psi_e": 0, "y_cg": 1, "Y_e": 2, "beta_e": 3}

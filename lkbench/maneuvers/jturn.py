@@ -24,11 +24,11 @@ import matplotlib.pyplot as plt
 import pandas as pd
 from pydantic import Field, model_validator
 
-from lkbench.config import SCENARIO_DIR
 from lkbench.errors import LkbenchError
-from lkbench.open_loop import ModelSpec, ramp_step, simulate_open_loop
-from lkbench.response import first_crossing
+from lkbench.maneuvers.open_loop import ModelSpec, ramp_step, simulate_open_loop
+from lkbench.maneuvers.response import first_crossing
 from lkbench.results import json_safe, write_json
+from lkbench.scenario.config import SCENARIO_DIR
 from lkbench.validation import StrictModel, read_toml, validate
 from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, load_vehicle_params
 

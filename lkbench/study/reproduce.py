@@ -15,20 +15,20 @@ from pathlib import Path
 
 import pandas as pd
 
-from lkbench.config import SCENARIO_DIR, scenario_from_dict
-from lkbench.plots import plot_runs
+from lkbench.registry import default_plant, display_name
 from lkbench.results import versions
-from lkbench.sim import default_plant
-from lkbench.sweep import (
+from lkbench.scenario.config import scenario_from_dict
+from lkbench.sim.plots import plot_runs
+from lkbench.study.sweep import (
     ProgressCallback,
     aggregate_table,
     read_records,
     run_sweeps,
     sweep_folder,
 )
-from lkbench.sweep import timeseries_path as stored_timeseries
-from lkbench.sweep_spec import Sweep, load_sweep
-from lkbench.tables import (
+from lkbench.study.sweep import timeseries_path as stored_timeseries
+from lkbench.study.sweep_spec import Sweep, load_sweep
+from lkbench.study.tables import (
     MASS_KEY,
     PAPER_CONTROLLERS,
     markdown_robustness,
@@ -39,9 +39,6 @@ from lkbench.tables import (
     table_tracking,
 )
 
-RESULTS_DIR = SCENARIO_DIR.parent / "results"
-DOCS_DIR = SCENARIO_DIR.parent / "docs"
-GOLDEN_FILE = RESULTS_DIR / "golden" / "metrics.json"
 PAPER_SWEEPS = ("paper_lane_change", "paper_circle", "paper_mass", "paper_cornering",
                 "paper_noise")
 FIGURE_CASES = {
@@ -142,8 +139,10 @@ def write_figures(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path) -> li
     for stem, (sweep_name, point) in FIGURE_CASES.items():
         sweep = sweeps[sweep_name]
         runs = [r for r in sweep.runs if r.point == point and r.seed == sweep.spec.seeds[0]]
-        frames = {r.controller: pd.read_parquet(stored_timeseries(cache_dir, r.run_id))
-                  for r in runs if stored_timeseries(cache_dir, r.run_id).exists()}
+        stored = {r.controller: stored_timeseries(cache_dir, r.run_id) for r in runs}
+        frames = {display_name(name): pd.read_parquet(path)
+                  for name, path in stored.items() if path.exists()}
+        missing = [display_name(name) for name, path in stored.items() if not path.exists()]
         if not frames:
             continue
         scenario_name = runs[0].scenario_data["name"]
@@ -151,7 +150,8 @@ def write_figures(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path) -> li
                                       Path(runs[0].base_dir))
         case = ", ".join(f"{k}={v:g}" for k, v in point.items()) or "nominal"
         path = folder / f"{stem}.png"
-        plot_runs(frames, scenario.build_road(), f"{scenario_name}: {case}", path)
+        plot_runs(frames, scenario.build_road(), f"{scenario_name}: {case}", path,
+                  left_out=missing)
         written.append(path)
     return written
 
@@ -164,8 +164,8 @@ JTURN_METRICS = ("yaw_rate_steady_deg_s", "ay_steady_m_s2", "yaw_rate_rise_time_
 
 def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
     """The two H∞ designs on circle_300 (γ_opt, γ, verified norm, ...) and Fig. 6."""
-    from lkbench import design
-    from lkbench.config import load_scenario
+    from lkbench.scenario.config import load_scenario
+    from lkbench.study import design
 
     scenario = load_scenario("circle_300", overrides)
     rows = []
@@ -179,7 +179,7 @@ def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
 
 def jturn_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
     """The J-turn (paper Fig. 3) on every model; keeps ``jturn.json`` and Fig. 3."""
-    from lkbench.jturn import run_study
+    from lkbench.maneuvers.jturn import run_study
 
     scratch = cache_dir / "jturn"
     summary = run_study("jturn", scratch)

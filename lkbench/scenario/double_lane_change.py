@@ -8,7 +8,7 @@ starts at the origin, heading +X, on the centre line of section 1, which starts 
 placement (left lane change): section 3's right-hand cone line lies ``lane_offset``
 (3.5 m) to the left of section 1's; section 5's right-hand cone line is in line with
 section 1's. The reference path is the centre of the gates, joined by half-cosine lane
-shifts over sections 2 and 4 (``lkbench.road.Shift``), then straight for ``exit``
+shifts over sections 2 and 4 (``lkbench.scenario.road.Shift``), then straight for ``exit``
 metres.
 """
 
@@ -17,8 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import partial
 
-from lkbench.gates import Gate
-from lkbench.road import Line, SegmentBuilder, Shift
+from lkbench.scenario.gates import Gate
+from lkbench.scenario.road import Line, SegmentBuilder, Shift
 
 SECTION_LENGTHS = (15.0, 30.0, 25.0, 25.0, 15.0)
 """Lengths of sections 1..5 [m]."""

@@ -7,10 +7,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from lkbench.claims import evaluate_claims
-from lkbench.tables import CONTROLLER_TITLES, METRIC_TITLES, PAPER_CONTROLLERS, ROBUSTNESS_METRICS
-
-PAPER_DIR = Path(__file__).resolve().parents[1] / "results" / "paper"
+from lkbench.data import paper_dir
+from lkbench.study.claims import evaluate_claims
+from lkbench.study.tables import (
+    CONTROLLER_TITLES,
+    METRIC_TITLES,
+    PAPER_CONTROLLERS,
+    ROBUSTNESS_METRICS,
+)
 
 
 def _num(value: object) -> str:
@@ -21,7 +25,7 @@ def _num(value: object) -> str:
 
 
 def _paper(name: str) -> pd.DataFrame | None:
-    path = PAPER_DIR / f"{name}.csv"
+    path = paper_dir() / f"{name}.csv"
     return pd.read_csv(path) if path.exists() else None
 
 

@@ -31,7 +31,8 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
-from lkbench.config import (
+from lkbench.errors import ConfigError, LkbenchError
+from lkbench.scenario.config import (
     SCENARIO_DIR,
     KeyPath,
     Scenario,
@@ -43,7 +44,6 @@ from lkbench.config import (
     resolve_scenario_path,
     scenario_from_dict,
 )
-from lkbench.errors import ConfigError, LkbenchError
 from lkbench.validation import StrictModel, read_toml, tomllib, validate
 
 SWEEP_DIR = SCENARIO_DIR / "sweeps"

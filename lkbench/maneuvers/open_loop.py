@@ -17,7 +17,6 @@ from typing import Any
 import pandas as pd
 from pydantic import Field
 
-import lkbench.builtins  # noqa: F401  (registers the plants)
 from lkbench.interfaces import Pose, VehicleState
 from lkbench.registry import PlantContext, plant_factory
 from lkbench.validation import StrictModel

@@ -13,8 +13,8 @@ from collections.abc import Iterator
 from typing import Any
 
 from lkbench.errors import LkbenchError
-from lkbench.sweep import execute_run, failed_record
-from lkbench.sweep_spec import SweepRun
+from lkbench.study.sweep import execute_run, failed_record
+from lkbench.study.sweep_spec import SweepRun
 
 CONNECT_TIMEOUT_S = 5.0
 

@@ -11,11 +11,10 @@ import math
 
 import pandas as pd
 
-from lkbench.metrics import STEADY_METRICS, TRACKING_METRICS
+from lkbench.registry import CONTROLLER_TITLES
+from lkbench.sim.metrics import STEADY_METRICS, TRACKING_METRICS
 
 PAPER_CONTROLLERS = ("cubic", "heading_hinf", "proposed_hinf")
-CONTROLLER_TITLES = {"cubic": "Cubic curve", "heading_hinf": "Heading angle",
-                     "proposed_hinf": "Proposed"}
 METRIC_TITLES = {
     "delta_max_deg": "δ max [deg]", "t_s_s": "t_s [s]", "y_e_max_m": "y_e max [m]",
     "yaw_rate_max_deg_s": "γ max [deg/s]", "a_y_max_m_s2": "a_y max [m/s²]",

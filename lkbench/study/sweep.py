@@ -22,9 +22,9 @@ from typing import Any
 
 import pandas as pd
 
-from lkbench.metrics import STEADY_METRICS, TRACKING_METRICS
 from lkbench.results import json_safe, versions
-from lkbench.sweep_spec import Sweep, SweepRun
+from lkbench.sim.metrics import STEADY_METRICS, TRACKING_METRICS
+from lkbench.study.sweep_spec import Sweep, SweepRun
 
 ProgressCallback = Callable[[int, int], None]
 Submitter = Callable[[list[SweepRun], int], Iterator[dict[str, Any]]]
@@ -37,10 +37,9 @@ MAX_ATTEMPTS = 3
 
 def execute_run(run: SweepRun) -> dict[str, Any]:
     """Run one sweep point in this process and return its record (never raises)."""
-    import lkbench.builtins  # noqa: F401  (a fresh worker must register the built-ins)
-    from lkbench.config import scenario_from_dict
-    from lkbench.runner import run_one
-    from lkbench.sim import resolve_setup
+    from lkbench.scenario.config import scenario_from_dict
+    from lkbench.sim.loop import resolve_setup
+    from lkbench.sim.runner import run_one
 
     start = time.perf_counter()
     record = _identity(run)

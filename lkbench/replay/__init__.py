@@ -1,0 +1,1 @@
+"""Replay of recorded multi-body runs: trajectory files, offscreen rendering, video."""

@@ -1,0 +1,1 @@
+"""The scenario definition: the scenario file schema, roads, gated courses and sensors."""

@@ -1,0 +1,1 @@
+"""Golden metrics guarded by lkbench check (package data: lkbench.data.golden)."""

@@ -1,0 +1,1 @@
+"""The paper's published tables, reference data (package data: lkbench.data.paper)."""

@@ -1,0 +1,1 @@
+"""Scenario, sweep and manoeuvre files of lkbench (package data: lkbench.data.scenarios)."""

@@ -1,0 +1,1 @@
+"""The vehicle files shipped with lkbench (package data: lkbench.data.vehicles)."""
