@@ -15,7 +15,7 @@ from lkbench.errors import ConfigError
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 

@@ -88,3 +88,14 @@ def test_cli_reports_a_bad_jturn_file_in_one_line(cli, tmp_path: Path) -> None:
     assert result.code == 2
     assert "steady window" in result.err and str(bad) in result.err
     assert not (tmp_path / "bad").exists()
+
+
+def test_difference_to_reference_is_none_where_a_metric_is_undefined():
+    """A NaN metric is written as null: the difference to the reference is then null, not
+    a division by None."""
+    from lkbench.maneuvers.jturn import percent_difference
+
+    assert percent_difference(10.5, 10.0) == pytest.approx(5.0)
+    assert percent_difference(None, 10.0) is None
+    assert percent_difference(10.0, None) is None
+    assert percent_difference(1.0, 0.0) is None

@@ -130,7 +130,7 @@ def run_study(name_or_path: str, out_dir: Path) -> dict[str, Any]:
             "models": models,
             "difference_to_reference_pct": {
                 label: {
-                    key: 100.0 * (values[key] / reference[key] - 1.0)
+                    key: percent_difference(values[key], reference[key])
                     for key in ("yaw_rate_steady_deg_s", "ay_steady_m_s2")
                 }
                 for label, values in models.items()
@@ -179,3 +179,11 @@ def check_agreement(
                 if abs(value) > limit
             ]
     return problems
+
+
+def percent_difference(value: float | None, reference: float | None) -> float | None:
+    """100 (value / reference - 1) [%]; None where either is undefined (a NaN metric is
+    written as null) or the reference is zero."""
+    if value is None or reference is None or reference == 0.0:
+        return None
+    return 100.0 * (value / reference - 1.0)

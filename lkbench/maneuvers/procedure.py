@@ -33,6 +33,9 @@ BOTH_PLANTS = (
     ModelSpec(label="multibody", plant="multibody"),
     ModelSpec(label="single_track", plant="single_track"),
 )
+Direction = Literal["left", "right"]
+"""An initial steer (or a turn) to the left (counter-clockwise) or to the right."""
+DIRECTIONS: tuple[Direction, ...] = ("left", "right")
 
 
 class ProcedureSpec(StrictModel):
@@ -71,8 +74,7 @@ class OpenLoopSpec(ProcedureSpec):
     speed_m_s: Positive = 80.0 / 3.6
     sample_time_s: Positive = 0.01
     steer_start_s: Annotated[float, Field(ge=0)] = 0.5
-    directions: list[Literal["left", "right"]] = Field(
-        default_factory=lambda: ["left", "right"], min_length=1)
+    directions: list[Direction] = Field(default_factory=lambda: list(DIRECTIONS), min_length=1)
     """Initial steer to the left (counter-clockwise, > 0) and/or to the right."""
 
 

@@ -239,7 +239,7 @@ def run_sine_with_dwell(maneuver: Maneuver, model: ModelSpec, folder: Path) -> d
     steps = round(duration / spec.sample_time_s)
     for direction in spec.directions:
         sign = direction_sign(direction)
-        rows = []
+        rows: list[dict[str, Any]] = []
         for index, magnitude in enumerate(amplitudes):
             amplitude = sign * magnitude
             with failure_context(f"sine with dwell, {direction}, {magnitude:.1f} deg"):

@@ -115,7 +115,7 @@ def run_step_steer(maneuver: Maneuver, model: ModelSpec, folder: Path) -> dict[s
     vehicle = load_vehicle_params(maneuver.vehicle_file)
     target = spec.lateral_acceleration_m_s2
     summary: dict[str, Any] = {}
-    runs = {}
+    runs: dict[str, pd.DataFrame] = {}
     first_trial = linear_amplitude_deg(vehicle, spec.speed_m_s, target)
     for direction in spec.directions:
         amplitude = direction_sign(direction) * first_trial

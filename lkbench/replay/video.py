@@ -13,7 +13,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Generator, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +40,7 @@ def _write_gif(path: Path, frames: Iterable[np.ndarray], fps: float) -> None:
 def _write_mp4(path: Path, frames: Iterable[np.ndarray], fps: float) -> None:
     import imageio_ffmpeg
 
-    writer: Iterator[None] | None = None
+    writer: Generator[None, np.ndarray | None, None] | None = None
     try:
         for frame in frames:
             if writer is None:

@@ -291,10 +291,11 @@ def leaves(table: dict[str, Any], prefix: KeyPath = ()) -> dict[KeyPath, Any]:
     """Every non-table value of a nested table, by key path."""
     flat: dict[KeyPath, Any] = {}
     for key, value in table.items():
+        path = (*prefix, key)
         if isinstance(value, dict) and value:
-            flat.update(leaves(value, (*prefix, key)))
+            flat.update(leaves(value, path))
         else:
-            flat[(*prefix, key)] = value
+            flat[path] = value
     return flat
 
 

@@ -71,7 +71,7 @@ def lateral_extent_in_slab(
     valid = lo <= hi
     ends = np.concatenate([np.where(valid, py + lo * (qy - py), np.nan),
                            np.where(valid, py + hi * (qy - py), np.nan)], axis=1)
-    reached = valid.any(axis=1)
+    reached = np.asarray(valid.any(axis=1))
     with np.errstate(all="ignore"):
         low = np.where(reached, np.nanmin(np.where(reached[:, None], ends, 0.0), axis=1), np.nan)
         high = np.where(reached, np.nanmax(np.where(reached[:, None], ends, 0.0), axis=1), np.nan)

@@ -48,8 +48,15 @@ class Projection:
 class Segment(Protocol):
     """A piece of centre line parameterised by local arc length in [0, length]."""
 
-    length: float
-    start: RoadPoint
+    @property
+    def length(self) -> float:
+        """Arc length of the piece [m]."""
+        ...
+
+    @property
+    def start(self) -> RoadPoint:
+        """Where the piece starts."""
+        ...
 
     def at(self, s_local: float) -> RoadPoint: ...
 
@@ -327,7 +334,8 @@ class Road:
         """
         best: Projection | None = None
         best_key = (math.inf, math.inf)
-        for seg in (self._before, *self.segments, self._after):
+        pieces: tuple[Segment, ...] = (self._before, *self.segments, self._after)
+        for seg in pieces:
             candidate = seg.project(x, y, s_hint)
             distance = _distance(candidate, x, y)
             closeness = abs(candidate.point.s - s_hint) if s_hint is not None else 0.0

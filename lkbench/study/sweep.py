@@ -157,7 +157,8 @@ def run_sweeps(
             else:
                 saved = timeseries_path(out_dir, run.run_id) if sweep.spec.save_timeseries else None
                 if run.run_id not in todo or saved is not None:
-                    todo[run.run_id] = replace(run, timeseries_file=saved and str(saved))
+                    todo[run.run_id] = replace(
+                        run, timeseries_file=str(saved) if saved is not None else None)
     writers = [RecordWriter(folder / RECORDS_FILE) for folder in folders]
     needs = [{run.run_id for run in sweep.runs} for sweep in sweeps]
     failed = [0] * len(sweeps)

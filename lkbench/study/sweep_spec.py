@@ -60,7 +60,7 @@ class SweepSpec(StrictModel):
     save_timeseries: bool = False
     seeds: list[Annotated[int, Field(ge=0)]] = Field(default_factory=lambda: [0], min_length=1)
     set: dict[str, Any] = Field(default_factory=dict)
-    grid: list[dict[str, Any]] = Field(default_factory=lambda: [{}])
+    grid: list[dict[str, Any]] = Field(default_factory=lambda: [dict[str, Any]()])
 
 
 @dataclass(frozen=True)
