@@ -272,7 +272,8 @@ def _check_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) 
     missing = [m for m in methods if not callable(getattr(obj, m, None))]
     if missing:
         needed = ", ".join(f"{m}()" for m in methods)
-        raise LkbenchError(f"{kind} {name!r} has no method {', '.join(missing)} "
+        absent = ", ".join(f"{m}()" for m in missing)
+        raise LkbenchError(f"{kind} {name!r} has no method {absent} "
                            f"(a {kind} needs {needed})")
 
 
