@@ -1,14 +1,22 @@
-"""The tire element against hand-computed forces: the law alone and the MuJoCo callback."""
+"""The tire element against hand-computed forces: the law alone and the MuJoCo callback;
+and the compiled module it lives in: taken from the installed package, refused with one
+line when missing, damaged or mismatched."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+import lkbench
 from lkbench.vehicle import tire
 
 TIRE = tire.TireParams(
@@ -143,3 +151,107 @@ def test_callback_relaxation_length_lags_the_lateral_slip() -> None:
     out = tire.TireOutputs(model, data)
     gain = model.opt.timestep * speed / sigma
     assert out.fy[0] == pytest.approx(-60000.0 * gain * v_lat / speed, rel=1e-9)
+
+
+def test_module_is_the_one_built_into_the_installed_package() -> None:
+    tire.install()
+    module = importlib.import_module(tire.EXTENSION)
+    built = Path(module.__file__).resolve()
+    assert built.parent == Path(lkbench.__file__).resolve().parent / "vehicle"
+    maps = Path("/proc/self/maps")
+    if not maps.exists():
+        pytest.skip("needs /proc/self/maps to see which files are loaded")
+    fields = [line.split(maxsplit=5) for line in maps.read_text().splitlines()]
+    mapped = {Path(f[5]) for f in fields if len(f) == 6}
+    assert {path for path in mapped if path.name.startswith(("tire", "_tire"))} == {built}
+
+
+def _python(script: str, *args: str, cwd: Path, env: dict[str, str] | None = None):
+    return subprocess.run([sys.executable, "-c", script, *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_runs_without_a_compiler_and_writes_nothing_to_user_folders(tmp_path: Path) -> None:
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {"PATH": str(tmp_path / "empty-bin"), "HOME": str(home),
+           "XDG_CACHE_HOME": str(home / ".cache"), "CC": str(tmp_path / "no-cc")}
+    script = (
+        "from lkbench.vehicle import tire\n"
+        "law = tire.TireParams(80000.0, 100000.0, 1.0, 0.3, 2e5, 1e3)\n"
+        "print(tire.tire_law(tire.TireLaw.LINEAR, 4000.0, 0.0, 0.01, law))\n"
+        "tire.install()\n"
+    )
+    result = _python(script, cwd=tmp_path, env=env)
+    assert result.returncode == 0, result.stderr
+    fx, fy = eval(result.stdout)
+    assert fx == 0.0
+    assert fy == pytest.approx(-800.0, rel=1e-12)
+    assert list(home.rglob("*")) == []
+
+
+PROBE = """
+import importlib.machinery, importlib.util, sys
+from pathlib import Path
+import mujoco
+from lkbench.errors import LkbenchError
+from lkbench.vehicle import tire
+case, origin = sys.argv[1], sys.argv[2]
+real_find_spec = importlib.util.find_spec
+def find_spec(name, package=None):
+    if name != tire.EXTENSION or case in ("mujoco", "layout", "source"):
+        return real_find_spec(name, package)
+    return None if case == "missing" else importlib.machinery.ModuleSpec(name, None, origin=origin)
+importlib.util.find_spec = find_spec
+if case == "mujoco":
+    mujoco.mj_version = lambda: 4000099
+if case == "layout":
+    tire.N_OUTPUTS += 1
+if case == "source":
+    tire.SOURCE = Path(origin)
+try:
+    tire.install()
+    print("loaded")
+except LkbenchError as exc:
+    print(exc)
+"""
+
+
+@pytest.mark.parametrize(
+    ("case", "cause"),
+    [
+        ("missing", f"the compiled module {tire.EXTENSION} is not installed"),
+        ("truncated_1/8", "is truncated"),  # inside the mapped segments: SIGBUS if loaded
+        ("truncated_1/2", "is truncated"),
+        ("truncated_9/10", "is truncated"),  # only the section table and debug info cut
+        ("not_a_library", "cannot load"),
+        ("no_symbols", "undefined symbol: lk_tire_build_info"),
+        ("mujoco", f"was built for MuJoCo {mujoco.__version__}, this is MuJoCo 4.0.99"),
+        ("layout", "has tables of sizes [4, 10, 8, 4], tire.py expects [4, 10, 9, 4]"),
+        ("source", "was built from another version of"),  # tire.c edited, not rebuilt
+    ],
+)
+def test_broken_module_is_one_line_naming_cause_and_fallback(
+    tmp_path: Path, case: str, cause: str
+) -> None:
+    built = Path(importlib.util.find_spec(tire.EXTENSION).origin)
+    origin = tmp_path / built.name
+    if case.startswith("truncated_"):
+        numerator, denominator = map(int, case.removeprefix("truncated_").split("/"))
+        origin.write_bytes(built.read_bytes()[: built.stat().st_size * numerator // denominator])
+    elif case == "not_a_library":
+        origin.write_text("not a shared library\n")
+    elif case == "no_symbols":
+        origin = tire._libmujoco()  # a good shared library, without the tire functions
+    elif case == "source":
+        origin = tmp_path / "tire.c"
+        origin.write_text(tire.SOURCE.read_text() + "/* edited */\n")
+    env = {**os.environ, "PYTHONFAULTHANDLER": "1"}  # a crash prints where
+    result = _python(PROBE, case, str(origin), cwd=tmp_path, env=env)
+    assert result.returncode == 0, result.stderr  # no crash (SIGBUS on a truncated file)
+    assert result.stderr == ""
+    lines = result.stdout.splitlines()
+    assert len(lines) == 1, result.stdout
+    assert lines[0].startswith("tire model unavailable: ")
+    assert cause in lines[0]
+    assert lines[0].endswith("use --plant single_track")

@@ -1,8 +1,14 @@
 /* Point-contact tire force element for lkbench, run inside MuJoCo's passive-force stage.
  *
- * Installed as mjcb_passive by lkbench/vehicle/tire.py. It acts only on models that
+ * Built with the package as the extension module lkbench.vehicle._tire (setup.py) and
+ * installed as mjcb_passive by lkbench/vehicle/tire.py. It acts only on models that
  * carry a custom numeric field named "lkbench_tire" (layout below, written by tire.py),
  * so other MuJoCo models in the same process are untouched.
+ *
+ * The module is not linked against libmujoco (its path differs between the build and the
+ * installation): tire.py hands over the two MuJoCo functions it calls with lk_tire_bind,
+ * from the libmujoco that the mujoco package has loaded, after comparing lk_tire_build_info
+ * (MuJoCo header version and table layout of this build) with what it runs on.
  *
  * Road: the plane z = 0 of the world, normal n = (0, 0, 1).
  * Per wheel (body frame origin = wheel centre c, local y = spin axis a):
@@ -24,6 +30,9 @@
  *   The force F_x e_x + F_y e_y + F_z n acts on the wheel body at p (no aligning or
  *   overturning moment); it is added to qfrc_passive.
  */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h> /* first, as Python requires; only for the module's PyInit__tire */
+
 #include <math.h>
 #include <string.h>
 
@@ -38,7 +47,31 @@ enum {
 /* d->userdata from LK_UDATA on, LK_NOUT values per wheel */
 enum { LK_FZ, LK_FX, LK_FY, LK_TANA, LK_KAPPA, LK_TANA_RELAXED, LK_RLOADED, LK_VX, LK_NOUT };
 /* laws */
-enum { LK_LAW_VERTICAL, LK_LAW_LINEAR, LK_LAW_FIALA, LK_LAW_MAGIC };
+enum { LK_LAW_VERTICAL, LK_LAW_LINEAR, LK_LAW_FIALA, LK_LAW_MAGIC, LK_NLAW };
+
+/* The MuJoCo functions used, set by lk_tire_bind (types taken from mujoco.h). */
+static __typeof__(mj_objectVelocity)* lk_object_velocity;
+static __typeof__(mj_applyFT)* lk_apply_ft;
+
+/* Hand over the MuJoCo functions; tire.py calls it before installing the callback. */
+void lk_tire_bind(__typeof__(mj_objectVelocity)* object_velocity,
+                  __typeof__(mj_applyFT)* apply_ft) {
+  lk_object_velocity = object_velocity;
+  lk_apply_ft = apply_ft;
+}
+
+/* What this build assumes: MuJoCo header version, header and per-wheel sizes of the
+ * numeric, per-wheel outputs in userdata, number of laws. */
+void lk_tire_build_info(int out[5]) {
+  out[0] = mjVERSION_HEADER;
+  out[1] = LK_NHEAD;
+  out[2] = LK_NPAR;
+  out[3] = LK_NOUT;
+  out[4] = LK_NLAW;
+}
+
+/* SHA-256 (hex) of the tire.c this was built from, defined by setup.py. */
+const char* lk_tire_source_sha256(void) { return LK_SOURCE_SHA256; }
 
 /* Horizontal tire force (F_x, F_y) [N] of one tire for the given slips and load. */
 void lk_tire_law(int law, double fz, double kappa, double tan_alpha, double c_alpha,
@@ -113,7 +146,7 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
     rel[k] = p[k] - c[k];
   }
 
-  mj_objectVelocity(m, d, mjOBJ_BODY, body, vel, 0);
+  lk_object_velocity(m, d, mjOBJ_BODY, body, vel, 0);
   double* w = vel;
   double* vc = vel + 3;
   lk_cross(w, rel, wr);
@@ -140,7 +173,7 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
   lk_tire_law(law, fz, kappa, tana_r, par[LK_CALPHA], par[LK_CKAPPA], par[LK_MU],
               par[LK_SHAPE], par[LK_CURV], fh);
   for (int k = 0; k < 3; k++) force[k] = fh[0] * ex[k] + fh[1] * ey[k] + fz * up[k];
-  mj_applyFT(m, d, force, zero, p, body, d->qfrc_passive);
+  lk_apply_ft(m, d, force, zero, p, body, d->qfrc_passive);
 
   out[LK_FZ] = fz;
   out[LK_FX] = fh[0];
@@ -167,3 +200,12 @@ void lk_tire_passive(const mjModel* m, mjData* d) {
              d->userdata + udata + LK_NOUT * i);
   }
 }
+
+/* An importable module without methods: tire.py reaches the functions above through
+ * ctypes, from the file the import system finds for lkbench.vehicle._tire. */
+static struct PyModuleDef lk_module = {
+  PyModuleDef_HEAD_INIT, "lkbench.vehicle._tire",
+  "Tire force element of lkbench (C functions used through ctypes by tire.py).", -1, NULL,
+};
+
+PyMODINIT_FUNC PyInit__tire(void) { return PyModule_Create(&lk_module); }

@@ -2,16 +2,17 @@
 
 The equations are in ``tire.c`` (and docs/model.md): vertical load from a radial
 spring-damper against the road plane z = 0, slip ratio and slip angle from the velocity
-of the wheel's material point at the contact point and the wheel spin, a linear or a
-Fiala (saturating, friction mu) law on the combined slip, optional first-order
+of the wheel's material point at the contact point and the wheel spin, a linear, Fiala
+or Magic Formula (saturating, friction mu) law on the combined slip, optional first-order
 relaxation of the lateral slip, and the force applied at the contact point.
 
-The tire runs at every physics step, so it is C, not Python: ``tire.c`` is compiled once
-per source version into the user cache directory and installed as MuJoCo's
-``mjcb_passive`` callback. The callback acts only on models that carry the custom
-numeric ``lkbench_tire`` (written by :func:`add_tires`), and the per-wheel outputs
-(loads, forces, slips) land in ``mjData.userdata`` where :class:`TireOutputs` reads them.
-A C compiler (``cc``) is needed on first use.
+The tire runs at every physics step, so it is C, not Python: ``tire.c`` is built with
+the package into the extension module ``lkbench.vehicle._tire`` (setup.py), loaded from
+the installed package with ctypes and installed as MuJoCo's ``mjcb_passive`` callback;
+nothing is compiled or cached at run time. The callback acts only on models that carry
+the custom numeric ``lkbench_tire`` (written by :func:`add_tires`), and the per-wheel
+outputs (loads, forces, slips) land in ``mjData.userdata`` where :class:`TireOutputs`
+reads them. A missing, damaged or mismatched module is a one-line :class:`LkbenchError`.
 """
 
 from __future__ import annotations
@@ -19,9 +20,8 @@ from __future__ import annotations
 import ctypes
 import enum
 import hashlib
-import os
-import subprocess
-import tempfile
+import importlib.util
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
@@ -32,7 +32,9 @@ import numpy as np
 
 from lkbench.errors import LkbenchError
 
+EXTENSION = "lkbench.vehicle._tire"
 SOURCE = Path(__file__).with_name("tire.c")
+"""The source the module is built from (shipped with the package; checked when present)."""
 NUMERIC_NAME = "lkbench_tire"
 N_HEADER = 4
 """Header of the numeric: number of wheels, law, v_min, first userdata index."""
@@ -78,55 +80,126 @@ class TireParams:
     curvature_factor: float = 0.0
 
 
+def _unavailable(cause: str) -> LkbenchError:
+    return LkbenchError(
+        f"tire model unavailable: {cause}; reinstall lkbench, or use --plant single_track"
+    )
+
+
 def _libmujoco() -> Path:
     """The MuJoCo shared library that the Python bindings use."""
     package = Path(mujoco.__file__).parent
-    found = next(package.glob("libmujoco.so*"), None)
+    found = next(
+        (p for pattern in ("libmujoco.so*", "libmujoco*.dylib") for p in package.glob(pattern)),
+        None,
+    )
     if found is None:
-        raise LkbenchError(f"cannot find libmujoco.so in {package} (Linux wheels only)")
+        raise _unavailable(f"no libmujoco shared library in the mujoco package {package}")
     return found
+
+
+def _extension_file() -> Path:
+    """The file of the built tire module in the installed package."""
+    spec = importlib.util.find_spec(EXTENSION)
+    if spec is None or spec.origin is None:
+        raise _unavailable(f"the compiled module {EXTENSION} is not installed")
+    return Path(spec.origin)
+
+
+def _check_complete(path: Path) -> None:
+    """Refuse a 64-bit ELF file shorter than its headers say: the dynamic loader maps a
+    truncated library and dies of SIGBUS instead of failing. Other formats are left to
+    their loader."""
+    with path.open("rb") as file:
+        head = file.read(64)
+        if len(head) < 64 or head[:5] != b"\x7fELF\x02":
+            return
+        order = "<" if head[5] == 1 else ">"
+        phoff, shoff = struct.unpack_from(order + "QQ", head, 32)
+        phentsize, phnum, shentsize, shnum = struct.unpack_from(order + "HHHH", head, 54)
+        file.seek(phoff)
+        table = file.read(phentsize * phnum)
+    ends = [shoff + shentsize * shnum, phoff + phentsize * phnum]
+    for i in range(len(table) // phentsize if phentsize >= 48 else 0):
+        kind, _, offset, _, _, filesz = struct.unpack_from(order + "IIQQQQ", table, i * phentsize)
+        if kind == 1:  # PT_LOAD: mapped from the file
+            ends.append(offset + filesz)
+    size = path.stat().st_size
+    if size < max(ends):
+        raise _unavailable(f"{path} is truncated ({size} of {max(ends)} bytes)")
+
+
+def _version(code: int) -> str:
+    """MuJoCo's integer version (4000001) as text (4.0.1)."""
+    return f"{code // 1000000}.{code // 1000 % 1000}.{code % 1000}"
+
+
+def _load(path: Path) -> tuple[ctypes.CDLL, list[ctypes.c_void_p]]:
+    """The module at ``path`` with its functions' signatures, and the MuJoCo functions it
+    calls (from the libmujoco of the mujoco package)."""
+    try:
+        lib = ctypes.CDLL(str(path))
+        signatures = {
+            "lk_tire_build_info": (None, [ctypes.POINTER(ctypes.c_int)]),
+            "lk_tire_source_sha256": (ctypes.c_char_p, []),
+            "lk_tire_bind": (None, [ctypes.c_void_p, ctypes.c_void_p]),
+            "lk_tire_law": (None, [ctypes.c_int] + [ctypes.c_double] * 8
+                            + [ctypes.POINTER(ctypes.c_double)]),
+            "lk_tire_passive": (None, [ctypes.c_void_p, ctypes.c_void_p]),
+        }
+        for name, (restype, argtypes) in signatures.items():
+            getattr(lib, name).restype = restype
+            getattr(lib, name).argtypes = argtypes
+        libmujoco = ctypes.CDLL(str(_libmujoco()))
+        functions = [ctypes.cast(libmujoco[name], ctypes.c_void_p)
+                     for name in ("mj_objectVelocity", "mj_applyFT")]
+    except (OSError, AttributeError) as exc:
+        raise _unavailable(f"cannot load {path}: {exc}") from None
+    return lib, functions
+
+
+def _check_build(lib: ctypes.CDLL, path: Path) -> None:
+    """Compare what the module was built for with this MuJoCo, this module and tire.c."""
+    info = (ctypes.c_int * 5)()
+    lib.lk_tire_build_info(info)
+    header, *layout = info
+    if header != mujoco.mj_version():
+        raise _unavailable(
+            f"{path} was built for MuJoCo {_version(header)}, "
+            f"this is MuJoCo {_version(mujoco.mj_version())}"
+        )
+    expected = [N_HEADER, N_PARAMS, N_OUTPUTS, len(TireLaw)]
+    if layout != expected:
+        raise _unavailable(f"{path} has tables of sizes {layout}, tire.py expects {expected}")
+    source = hashlib.sha256(SOURCE.read_bytes()).hexdigest() if SOURCE.exists() else None
+    if source is not None and lib.lk_tire_source_sha256().decode() != source:
+        raise _unavailable(f"{path} was built from another version of {SOURCE}")
 
 
 @cache
 def library() -> ctypes.CDLL:
-    """Compile ``tire.c`` (once per source and MuJoCo library) and load it."""
-    libmujoco = _libmujoco()
-    package = libmujoco.parent
-    key = SOURCE.read_bytes() + mujoco.__version__.encode() + str(libmujoco).encode()
-    tag = hashlib.sha256(key).hexdigest()[:16]
-    cache_dir = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "lkbench"
-    target = cache_dir / f"tire-{tag}.so"
-    if not target.exists():
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
-            built = Path(tmp) / target.name
-            command = [
-                os.environ.get("CC", "cc"), "-O2", "-shared", "-fPIC",
-                f"-I{package / 'include'}", str(SOURCE), "-o", str(built),
-                str(libmujoco), f"-Wl,-rpath,{package}", "-lm",
-            ]  # fmt: skip
-            try:
-                subprocess.run(command, check=True, capture_output=True, text=True)
-            except (OSError, subprocess.CalledProcessError) as exc:
-                detail = (getattr(exc, "stderr", "") or str(exc)).strip().splitlines()
-                raise LkbenchError(
-                    f"cannot compile the tire model {SOURCE} (needs a C compiler, $CC or cc): "
-                    f"{detail[0] if detail else exc}"
-                ) from None
-            built.replace(target)
-    lib = ctypes.CDLL(str(target))
-    lib.lk_tire_law.restype = None
-    lib.lk_tire_law.argtypes = (
-        [ctypes.c_int] + [ctypes.c_double] * 8 + [ctypes.POINTER(ctypes.c_double)]
-    )
+    """The tire module built with the package, checked against this MuJoCo, this module's
+    tables and ``tire.c``, with the MuJoCo functions it calls bound.
+
+    Raises
+    ------
+    LkbenchError
+        One line naming the cause when the module is missing, damaged or mismatched.
+    """
+    path = _extension_file()
+    _check_complete(path)
+    lib, mujoco_functions = _load(path)
+    _check_build(lib, path)
+    lib.lk_tire_bind(*mujoco_functions)
     return lib
 
 
 @cache
 def install() -> None:
     """Make the tire model MuJoCo's passive-force callback (process-wide, idempotent)."""
+    callback = library().lk_tire_passive
     pointer = ctypes.c_void_p.in_dll(ctypes.CDLL(str(_libmujoco())), "mjcb_passive")
-    pointer.value = ctypes.cast(library().lk_tire_passive, ctypes.c_void_p).value
+    pointer.value = ctypes.cast(callback, ctypes.c_void_p).value
 
 
 def tire_law(
