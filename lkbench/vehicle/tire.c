@@ -8,7 +8,8 @@
  * The module is not linked against libmujoco (its path differs between the build and the
  * installation): tire.py hands over the two MuJoCo functions it calls with lk_tire_bind,
  * from the libmujoco that the mujoco package has loaded, after comparing lk_tire_build_info
- * (MuJoCo header version and table layout of this build) with what it runs on.
+ * (MuJoCo header version and table layout of this build) and lk_tire_source_sha256 with
+ * what it runs on.
  *
  * Road: the plane z = 0 of the world, normal n = (0, 0, 1).
  * Per wheel (body frame origin = wheel centre c, local y = spin axis a):
