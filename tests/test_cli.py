@@ -104,3 +104,45 @@ def test_console_script_entry_point(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]
     assert "unknown scenario 'nope'" in proc.stderr
+
+
+def test_several_controllers_also_write_a_comparison_figure(cli, tmp_path):
+    result = cli("run", "lane_change", "--plant", "single_track", "-c", "cubic", "-c", "lqr",
+                 "--set", "duration_s=3.0", "--out", str(tmp_path))
+    assert result.code == 0, result.err
+    folder = tmp_path / "lane_change" / "single_track"
+    assert (folder / "comparison.png").read_bytes()[:4] == b"\x89PNG"
+    assert {p.name for p in folder.iterdir()} == {"cubic", "lqr", "comparison.png"}
+
+
+def test_a_figure_that_leaves_a_failed_run_out_says_so():
+    from lkbench.registry import display_name
+    from lkbench.scenario.config import load_scenario
+    from lkbench.sim.loop import resolve_setup
+    from lkbench.sim.runner import comparison_figure, run_one
+
+    scenario = load_scenario("lane_change", ["duration_s=2.0"])
+    result = run_one(scenario, resolve_setup(scenario, "cubic", "single_track", None))
+    figure = comparison_figure([result], ["heading_hinf"])
+    title = figure.get_suptitle()
+    assert display_name("cubic") in title
+    assert "not shown (run failed): Heading angle" in title
+    legend = figure.axes[0].get_legend().get_texts()
+    assert "Cubic curve" in [text.get_text() for text in legend]
+
+
+def test_runs_on_two_plants_do_not_overwrite_each_other(cli, tmp_path):
+    for plant in ("single_track", "multibody"):
+        result = cli("run", "lane_change", "--plant", plant, "-c", "cubic",
+                     "--set", "duration_s=1.5", "--out", str(tmp_path))
+        assert result.code == 0, result.err
+    for plant in ("single_track", "multibody"):
+        config = read_toml(tmp_path / "lane_change" / plant / "cubic" / "config.toml")
+        assert config["plant"] == plant
+
+
+def test_version(cli):
+    from lkbench import __version__
+
+    result = cli("--version")
+    assert result.code == 0 and result.out.strip() == f"lkbench {__version__}"
