@@ -4,7 +4,9 @@ One run is a pure function of (scenario, plant, controller, seed): it returns th
 logged time series; the metrics are computed from it (``lkbench.sim.metrics``).
 Each control period of ``1/rate_hz`` seconds: the sensors read the current state,
 the controller returns a road-wheel angle, the steering limits act on it and the
-plant advances by one period holding that angle.
+plant advances by one period holding that angle. ``ClosedLoop`` is that loop without
+the controller, stepped one period at a time; ``simulate`` drives it with a controller,
+the Gymnasium environment (``lkbench.envs``) with an agent's actions.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from lkbench.errors import LkbenchError, RunFailed
-from lkbench.interfaces import Plant, Pose, VehicleState
+from lkbench.interfaces import Measurement, Plant, Pose, VehicleState
 from lkbench.registry import (
     ControllerContext,
     build_controller,
@@ -25,7 +27,7 @@ from lkbench.registry import (
     default_plant,
 )
 from lkbench.scenario.config import Scenario
-from lkbench.scenario.sensors import Sensors
+from lkbench.scenario.sensors import LaneGeometry, Sensors
 from lkbench.sim.steering import SteeringLimiter
 
 ProgressCallback = Callable[[int, int], None]
@@ -75,52 +77,121 @@ def simulate(
 
     ``observer``, if given, sees the plant at every row's time (e.g. to record its motion).
     """
-    spec = scenario.spec
-    context = scenario.plant_context(setup.plant)
-    nominal = context.vehicle
-    plant = build_plant(setup.plant, context)
-    dt = scenario.control_dt
-    controller = build_controller(
-        setup.controller,
-        ControllerContext(
-            vehicle=nominal,
+    loop = ClosedLoop(scenario, setup.plant)
+    controller = build_controller(setup.controller, loop.controller_context(setup.controller))
+    now = loop.reset(np.random.default_rng(setup.seed))
+    controller.reset()
+    for k in range(loop.n_steps):
+        command = controller.update(now.measurement, loop.dt)
+        if not math.isfinite(command):
+            raise RunFailed(f"controller {setup.controller!r} returned {command} "
+                            f"at t={now.time:.3f} s")
+        if loop.off_lane:
+            raise RunFailed(f"{scenario.name}: {setup.controller} on {setup.plant} diverged: "
+                            f"the CG is {now.geometry.offset:+.2f} m from the lane at "
+                            f"t={now.time:.2f} s (limit max_lane_offset_m = "
+                            f"{scenario.spec.max_lane_offset_m} m)")
+        if observer is not None:
+            observer(now.time, loop.plant)
+        now = loop.step(command)
+        if progress is not None:
+            progress(k + 1, loop.n_steps)
+    return loop.timeseries()
+
+
+@dataclass(frozen=True)
+class Instant:
+    """The loop at one control instant ``time`` [s]: the plant's ``state``, the sensors'
+    ``measurement`` of it and the true (noise-free) ``geometry`` of the CG to the lane."""
+
+    time: float
+    state: VehicleState
+    measurement: Measurement
+    geometry: LaneGeometry
+
+
+class ClosedLoop:
+    """Plant, sensors and steering limits of a scenario, stepped one control period at a
+    time; the controller stays outside (``simulate`` runs one, ``lkbench.envs`` an agent).
+
+    :meth:`reset` places the vehicle at the start of the road and returns the first
+    instant; :meth:`step` logs the current instant with the command as one row of the time
+    series, holds the limited command for one period and returns the next instant.
+
+    Attributes
+    ----------
+    plant : Plant
+        The simulated plant (built once, reset by every :meth:`reset`).
+    vehicle : VehicleParams
+        The nominal vehicle, the one controllers are designed for.
+    dt : float
+        Control period [s].
+    n_steps : int
+        Control periods in the scenario's duration.
+    limiter : SteeringLimiter
+        The steering limits every command goes through.
+    applied : float
+        Road-wheel angle [rad] the plant held over the last period (after the limits).
+    now : Instant
+        The current instant.
+    """
+
+    def __init__(self, scenario: Scenario, plant: str) -> None:
+        spec = scenario.spec
+        context = scenario.plant_context(plant)
+        self.scenario = scenario
+        self.plant_name = plant
+        self.vehicle = context.vehicle
+        self.plant = build_plant(plant, context)
+        self.dt = scenario.control_dt
+        self.n_steps = max(1, round(spec.duration_s / self.dt))
+        self.limiter = SteeringLimiter(
+            math.radians(spec.control.max_steer_deg),
+            math.radians(spec.control.max_steer_rate_deg_s),
+        )
+        self.applied = 0.0
+
+    def controller_context(self, controller: str) -> ControllerContext:
+        """What ``controller`` is built from in this loop."""
+        spec = self.scenario.spec
+        return ControllerContext(
+            vehicle=self.vehicle,
             speed=spec.speed_m_s,
             preview_distance=spec.control.preview_distance_m,
-            control_dt=dt,
-            options=spec.controllers.get(setup.controller, {}),
-            source=scenario.source,
+            control_dt=self.dt,
+            options=spec.controllers.get(controller, {}),
+            source=self.scenario.source,
         )
-    )
-    lane = scenario.lane_reference()
-    sensors = Sensors(
-        lane,
-        spec.control.preview_distance_m,
-        spec.noise.position_m,
-        math.radians(spec.noise.yaw_deg),
-        np.random.default_rng(setup.seed),
-    )
-    limiter = SteeringLimiter(
-        math.radians(spec.control.max_steer_deg), math.radians(spec.control.max_steer_rate_deg_s)
-    )
-    start = lane.road.at(0.0)
-    state = plant.reset(Pose(start.x, start.y, start.heading), spec.speed_m_s)
-    controller.reset()
-    limiter.reset()
 
-    n_steps = max(1, round(spec.duration_s / dt))
-    log = np.empty((n_steps, len(BASE_COLUMNS)))
-    extras: dict[str, np.ndarray] = {}
-    for k in range(n_steps):
-        t = k * dt
-        measurement = sensors.measure(state.pose, state.vx, t)
-        command = controller.update(measurement, dt)
-        if not math.isfinite(command):
-            raise RunFailed(f"controller {setup.controller!r} returned {command} at t={t:.3f} s")
-        geometry = lane.geometry(state.pose, t)
-        if abs(geometry.offset) > spec.max_lane_offset_m:
-            raise RunFailed(f"{scenario.name}: {setup.controller} on {setup.plant} diverged: "
-                            f"the CG is {geometry.offset:+.2f} m from the lane at t={t:.2f} s "
-                            f"(limit max_lane_offset_m = {spec.max_lane_offset_m} m)")
+    def reset(self, rng: np.random.Generator) -> Instant:
+        """Start a run whose sensor noise is drawn from ``rng``; return its first instant."""
+        spec = self.scenario.spec
+        self._lane = self.scenario.lane_reference()
+        self._sensors = Sensors(
+            self._lane,
+            spec.control.preview_distance_m,
+            spec.noise.position_m,
+            math.radians(spec.noise.yaw_deg),
+            rng,
+        )
+        start = self._lane.road.at(0.0)
+        state = self.plant.reset(Pose(start.x, start.y, start.heading), spec.speed_m_s)
+        self.limiter.reset()
+        self.applied = 0.0
+        self._k = 0
+        self._log = np.empty((self.n_steps, len(BASE_COLUMNS)))
+        self._extras: dict[str, np.ndarray] = {}
+        self.now = self._observe(state)
+        return self.now
+
+    def step(self, command: float) -> Instant:
+        """Log the current instant with road-wheel angle ``command`` [rad], hold it through
+        the steering limits for one period and return the next instant."""
+        if self._k >= self.n_steps:
+            raise LkbenchError(f"{self.scenario.name}: the run is over after "
+                               f"{self.n_steps} steps; reset() starts another")
+        k, t, lane, log = self._k, self.now.time, self._lane, self._log
+        state, geometry, measurement = self.now.state, self.now.geometry, self.now.measurement
         log[k] = (
             t, state.x, state.y, state.yaw, state.vx, state.vy, state.yaw_rate, state.ay,
             command, state.steer, geometry.station, geometry.offset, geometry.curvature,
@@ -128,17 +199,36 @@ def simulate(
             measurement.yaw_error_cg, measurement.preview_offset, measurement.preview_yaw_error,
             measurement.target_heading,
         )  # fmt: skip
-        _record_extra(extras, state, k, n_steps)
-        if observer is not None:
-            observer(t, plant)
-        state = plant.step(limiter.apply(command, dt), dt)
-        _check_finite(state, setup, t + dt)
-        if progress is not None:
-            progress(k + 1, n_steps)
-    frame = pd.DataFrame(log, columns=list(BASE_COLUMNS))
-    for name, values in extras.items():
-        frame[name] = values
-    return frame
+        _record_extra(self._extras, state, k, self.n_steps)
+        self.applied = self.limiter.apply(command, self.dt)
+        state = self.plant.step(self.applied, self.dt)
+        _check_finite(state, self.plant_name, t + self.dt)
+        self._k += 1
+        self.now = self._observe(state)
+        return self.now
+
+    @property
+    def steps_done(self) -> int:
+        """Control periods stepped since :meth:`reset`."""
+        return self._k
+
+    @property
+    def off_lane(self) -> bool:
+        """The CG is now farther from the lane than the scenario's ``max_lane_offset_m``."""
+        return abs(self.now.geometry.offset) > self.scenario.spec.max_lane_offset_m
+
+    def timeseries(self) -> pd.DataFrame:
+        """The rows logged since :meth:`reset` (columns ``BASE_COLUMNS``, then the
+        plant's extra signals)."""
+        frame = pd.DataFrame(self._log[: self._k], columns=list(BASE_COLUMNS))
+        for name, values in self._extras.items():
+            frame[name] = values[: self._k]
+        return frame
+
+    def _observe(self, state: VehicleState) -> Instant:
+        time = self._k * self.dt
+        measurement = self._sensors.measure(state.pose, state.vx, time)
+        return Instant(time, state, measurement, self._lane.geometry(state.pose, time))
 
 
 def _record_extra(extras: dict[str, np.ndarray], state: VehicleState, k: int, n: int) -> None:
@@ -148,7 +238,7 @@ def _record_extra(extras: dict[str, np.ndarray], state: VehicleState, k: int, n:
         extras[name][k] = value
 
 
-def _check_finite(state: VehicleState, setup: RunSetup, t: float) -> None:
+def _check_finite(state: VehicleState, plant: str, t: float) -> None:
     values = (state.x, state.y, state.yaw, state.vx, state.vy, state.yaw_rate, state.ay)
     if not all(math.isfinite(v) for v in values):
-        raise RunFailed(f"plant {setup.plant!r} diverged (non-finite state) at t={t:.3f} s")
+        raise RunFailed(f"plant {plant!r} diverged (non-finite state) at t={t:.3f} s")
