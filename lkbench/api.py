@@ -14,11 +14,10 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import tomli_w
 
 from lkbench.errors import LkbenchError
 from lkbench.registry import CONTROLLERS, default_plant, unknown_controller, unknown_plant
-from lkbench.scenario.config import Scenario
+from lkbench.scenario.config import Scenario, override_strings
 from lkbench.scenario.config import load_scenario as _load_scenario
 from lkbench.sim.loop import resolve_setup
 from lkbench.sim.runner import RunResult, run_one, write_run
@@ -52,7 +51,7 @@ def load_scenario(scenario: str | os.PathLike[str], overrides: Overrides | None 
     LkbenchError
         The file is missing or a key is unknown, of the wrong type or out of range.
     """
-    return _load_scenario(str(scenario), _override_strings(overrides))
+    return _load_scenario(str(scenario), override_strings(overrides))
 
 
 def run(
@@ -168,7 +167,7 @@ def sweep(
     SweepResult
         The aggregate table and the counts.
     """
-    loaded = load_sweep(str(sweep_file), list(CONTROLLERS), _override_strings(overrides))
+    loaded = load_sweep(str(sweep_file), list(CONTROLLERS), override_strings(overrides))
     for run_ in loaded.runs:
         problem = unknown_plant(run_.plant or default_plant()) or unknown_controller(
             run_.controller)
@@ -217,12 +216,3 @@ def design(
     loaded = load_scenario(scenario, overrides)
     return design_module.design_report(controller,
                                        design_module.scenario_context(loaded, controller))
-
-
-def _override_strings(overrides: Overrides | None) -> list[str]:
-    """``{"a.b": 1.0}`` -> ``["a.b = 1.0"]`` (values written as TOML, read back by --set)."""
-    strings = []
-    for key, value in (overrides or {}).items():
-        text = tomli_w.dumps({"value": value}).partition("=")[2].strip()
-        strings.append(f"{key}={text}")
-    return strings

@@ -11,10 +11,12 @@ import copy
 import json
 import math
 import re
+from collections.abc import Mapping
 from functools import cached_property
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import tomli_w
 from pydantic import Field, model_validator
 
 from lkbench.data import scenario_dir
@@ -334,6 +336,15 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
         path, value = parse_override(text)
         assign(result, path, value)
     return result
+
+
+def override_strings(overrides: Mapping[str, Any] | None) -> list[str]:
+    """``{"a.b": 1.0}`` -> ``["a.b = 1.0"]`` (values written as TOML, read back by --set)."""
+    strings = []
+    for key, value in (overrides or {}).items():
+        text = tomli_w.dumps({"value": value}).partition("=")[2].strip()
+        strings.append(f"{key}={text}")
+    return strings
 
 
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scenario:
