@@ -147,10 +147,21 @@ class PerturbationSpec(StrictModel):
 
 
 class MetricsSpec(StrictModel):
-    """Metric windows (see docs/metrics.md)."""
+    """Metric windows and readings (see docs/metrics.md)."""
 
     settling_band_m: Positive = 0.07
     steady_from_m: NonNegative | None = None
+    y_e_max: Literal["overshoot", "tracking_error"] | None = None
+    """Reading of y_e max: the CG's overshoot past the new lane, or its largest distance
+    from the target lane after the event; default: overshoot on a lane change, else the
+    largest distance."""
+    t_s: Literal["settle", "reach"] = "settle"
+    """Reading of t_s: until the CG stays within the band (settle) or first enters it
+    (reach, lane changes only)."""
+
+
+LANE_CHANGE_READINGS = ("overshoot", "reach")
+"""Metric readings defined only relative to the new lane of a lane change."""
 
 
 class ScenarioSpec(StrictModel):
@@ -183,6 +194,25 @@ class ScenarioSpec(StrictModel):
         if (self.road is None) == (self.double_lane_change is None):
             raise ValueError("give exactly one of [road] and [double_lane_change]")
         return self
+
+    @model_validator(mode="after")
+    def _readings_apply(self) -> ScenarioSpec:
+        metrics = self.metrics
+        is_lane_change = self.lane_step is not None or self.road_shift_index is not None
+        for key, reading in (("y_e_max", metrics.y_e_max), ("t_s", metrics.t_s)):
+            if reading in LANE_CHANGE_READINGS and not is_lane_change:
+                raise ValueError(f"metrics.{key}: {reading!r} needs a lane change: a "
+                                 "[lane_step] or a [road] with exactly one shift segment")
+        return self
+
+    @property
+    def road_shift_index(self) -> int | None:
+        """The index of the road's only shift segment, which is then the scenario's lane
+        change (when there is no ``[lane_step]``); None if there is not exactly one."""
+        if self.road is None or self.lane_step is not None:
+            return None
+        shifts = [i for i, seg in enumerate(self.road.segments) if isinstance(seg, ShiftSpec)]
+        return shifts[0] if len(shifts) == 1 else None
 
 
 class Scenario:
