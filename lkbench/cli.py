@@ -377,6 +377,49 @@ def design_command(
     stdout.print(f"wrote {figure}")
 
 
+@app.command("calibrate")
+def calibrate_command(
+    plant: Annotated[str, typer.Option(help="plant the cubic-curve runs use")] = "single_track",
+    out: Annotated[
+        Path, typer.Option(help="writes OUT/tables/calibration{,_candidates}.csv")
+    ] = RESULTS_DIR,
+    grid_step: Annotated[
+        float, typer.Option(min=0.5, help="coarse-grid step of L [m] (shift length: twice it)")
+    ] = 5.0,
+    refine_evals: Annotated[
+        int, typer.Option(min=0, help="model runs of each local refinement (0: grid only)")
+    ] = 60,
+) -> None:
+    """Fit the preview distance, the lane-change form and the metric readings the paper
+    leaves open to its cubic-curve rows (docs/model.md)."""
+    from lkbench import calibrate as cal
+
+    _check_names(plant, "cubic")
+    space = cal.SearchSpace(preview_step_m=grid_step, shift_step_m=2.0 * grid_step,
+                            refine_evals=refine_evals)
+    start = time.perf_counter()
+    fit = cal.calibrate(plant, space)
+    wall = time.perf_counter() - start
+    table = cal.calibration_table(fit)
+    shown = Table(title=f"calibration on {plant} (objective: sum of squared relative residuals)")
+    for column in table.columns:
+        shown.add_column(column, justify="left" if column in ("item", "kind") else "right")
+    for row in table.itertuples(index=False):
+        shown.add_row(*(_cell_value(v) for v in row))
+    stdout.print(shown)
+    for problem in cal.scenario_differences(fit):
+        stdout.print(f"differs: {problem}", markup=False, highlight=False, soft_wrap=True)
+    paths = cal.write_calibration(fit, out)
+    stdout.print(f"wrote {', '.join(map(str, paths))} ({fit.runs} runs, "
+                 f"{fit.failed_runs} diverged, {wall:.1f} s)")
+
+
+def _cell_value(value: object) -> str:
+    if isinstance(value, float):
+        return "—" if math.isnan(value) else f"{value:.4g}"
+    return "—" if value is None else str(value)
+
+
 @app.command("leaderboard")
 def leaderboard_command(
     plant: Annotated[

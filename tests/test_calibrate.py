@@ -1,0 +1,220 @@
+"""``lkbench calibrate``: the fit recovers settings the model itself generated, the circle
+matches an independent steady-state solution, and the command writes an honest table."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.optimize import brentq
+
+from lkbench.calibrate import (
+    CIRCLE_METRIC,
+    TRACKING_METRICS,
+    LaneChangeCase,
+    SearchSpace,
+    evaluator_for,
+    fit_circle,
+    fit_lane_change,
+    lane_change_base,
+    lane_change_data,
+    paper_targets,
+)
+from lkbench.config import SCENARIO_DIR
+from lkbench.metrics import MetricSettings, RoadShift, compute_metrics, reach_time, settling_time
+from lkbench.road import RoadPoint
+from lkbench.validation import read_toml
+from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, load_vehicle_params
+
+REPO = Path(__file__).resolve().parents[1]
+RADIUS_M = 300.0
+SPEED = 22.0
+
+
+@pytest.fixture(scope="module")
+def evaluator():
+    return evaluator_for("single_track")
+
+
+# --- the metric readings the calibration chooses between (docs/metrics.md) -------------
+
+def test_reach_is_the_first_entry_into_the_band_and_settle_the_last_exit():
+    t = np.arange(0, 10, 0.001)
+    decay = -3.5 * np.exp(-t / 0.5)
+    assert reach_time(t, decay, 0.0, 0.07) == pytest.approx(0.5 * math.log(50), abs=2e-3)
+    ringing = -3.5 * np.exp(-t / 2.0) * np.cos(3.0 * t)  # crosses the band many times
+    first = t[np.nonzero(np.abs(ringing) <= 0.07)[0][0]]
+    assert reach_time(t, ringing, 0.0, 0.07) == first
+    assert first < 1.0 < settling_time(t, ringing, 0.0, 0.07)
+    assert math.isnan(reach_time(t, np.ones_like(t), 0.0, 0.07))
+
+
+def _shift_frame(overshoot: float) -> pd.DataFrame:
+    """A CG at 22 m/s on the centre line up to x = 50 m, then pulled 3.5 m left towards
+    a lane shift over x = 50..80 m: it lags the road by up to 1.2 m, passes the new lane
+    by ``overshoot`` [m] and comes back to it."""
+    t = np.arange(0, 10, 0.01)
+    x = 22.0 * t
+    xi = np.clip((x - 50.0) / 30.0, 0.0, 1.0)
+    road = 1.75 * (1.0 - np.cos(np.pi * xi))
+    lag = np.clip((x - 50.0) / 60.0, 0.0, None)
+    y = 3.5 * (1.0 - np.exp(-3.0 * lag)) + overshoot * np.sin(np.pi * np.clip(lag - 0.5, 0, 1))
+    return pd.DataFrame({
+        "time_s": t, "x_m": x, "y_m": y, "lane_offset_m": y - road, "lane_station_m": x,
+        "lane_curvature_1_m": np.where((x > 50.0) & (x < 80.0), 0.01, 0.0),
+        "steer_rad": np.zeros_like(t), "yaw_rate_rad_s": np.zeros_like(t),
+        "ay_m_s2": np.zeros_like(t)})
+
+
+@pytest.mark.parametrize("overshoot", [0.0, 0.3])
+def test_road_shift_readings_are_measured_from_the_new_lane(overshoot):
+    frame = _shift_frame(overshoot)
+    shift = RoadShift(50.0, 3.5, RoadPoint(80.0, 80.0, 3.5, 0.0, 0.0))
+    after = frame["time_s"] >= frame["time_s"][frame["x_m"] >= 50.0].iloc[0]
+    new_lane = frame["y_m"] - 3.5
+    got = {(y, t): compute_metrics(frame, MetricSettings(road_shift=shift, y_e_max=y, t_s=t))
+           for y in ("overshoot", "tracking_error") for t in ("settle", "reach")}
+    event = frame["time_s"][after].iloc[0]
+    assert got["overshoot", "settle"]["y_e_max_m"] == pytest.approx(
+        max(0.0, new_lane[after].max()), abs=1e-12)
+    assert got["tracking_error", "reach"]["y_e_max_m"] == pytest.approx(
+        frame["lane_offset_m"][after].abs().max())
+    inside = frame["time_s"][after & (new_lane.abs() <= 0.07)]
+    assert got["overshoot", "reach"]["t_s_s"] == pytest.approx(inside.iloc[0] - event)
+    outside = frame["time_s"][after & (new_lane.abs() > 0.07)]
+    assert got["overshoot", "settle"]["t_s_s"] == pytest.approx(outside.iloc[-1] + 0.01 - event)
+    if overshoot:
+        assert got["overshoot", "reach"]["t_s_s"] < got["overshoot", "settle"]["t_s_s"]
+    # the default reading on a lane change is the overshoot
+    assert compute_metrics(frame, MetricSettings(road_shift=shift)) == got["overshoot", "settle"]
+
+
+@pytest.mark.parametrize(("scenario", "key", "value"), [
+    ("circle_300", "metrics.t_s", "reach"),
+    ("circle_300", "metrics.y_e_max", "overshoot"),
+])
+def test_lane_change_readings_need_a_lane_change(cli, tmp_path, scenario, key, value):
+    result = cli("run", scenario, "-c", "cubic", "--plant", "single_track",
+                 "--set", f"{key}={value}", "--out", str(tmp_path))
+    assert result.code == 2
+    line = result.err.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert line.startswith(f"error: {SCENARIO_DIR / scenario}.toml (with --set): {key}: ")
+    assert "needs a lane change" in line
+
+
+def test_recovers_preview_and_shift_length_of_a_synthetic_lane_shift(evaluator):
+    readings = ("tracking_error", "reach")
+    truth = LaneChangeCase("shift", 44.3, 35.6)  # off the grid and off its half-steps
+    target = evaluator.lane_change(truth)[readings]
+    space = SearchSpace(preview_m=(42.0, 46.0), shift_m=(34.0, 38.0), preview_step_m=2.0,
+                        shift_step_m=2.0, refine_evals=40)
+    fit = fit_lane_change(evaluator, target, space, "shift", readings)
+    assert fit.case.preview_m == pytest.approx(44.3, abs=0.11)  # one lattice step
+    assert fit.case.shift_m == pytest.approx(35.6, abs=0.11)
+    assert fit.objective < 1e-4
+
+
+def test_recovers_preview_and_readings_of_a_synthetic_step(evaluator):
+    truth, readings = LaneChangeCase("step", 32.0), ("overshoot", "settle")
+    target = evaluator.lane_change(truth)[readings]
+    space = SearchSpace(preview_m=(20.0, 60.0), preview_step_m=10.0, refine_evals=20)
+    fits = {pair: fit_lane_change(evaluator, target, space, "step", pair)
+            for pair in (readings, ("tracking_error", "reach"))}
+    best = min(fits.values(), key=lambda f: f.objective)
+    assert best.readings == readings
+    assert best.case.preview_m == pytest.approx(32.0, abs=0.11)
+    assert fits[("tracking_error", "reach")].objective > 1.0  # y_e max = 3.5 m, not 0.3 m
+
+
+def _steady_offset_exact(preview_m: float) -> float:
+    """Steady circle offset [m] of the CG (outward > 0) under the cubic law, solved from
+    geometry alone: the linear single-track steady state on the CG's circle must steer
+    as much as Eq. (18) asks for, with the sensors' exact definitions of Y_e and psi_e
+    (docs/model.md) on a circle of RADIUS_M. Independent of the road, sensor and
+    simulation code."""
+    p = load_vehicle_params(DEFAULT_VEHICLE_FILE)
+    wb, u, length = p.wheelbase, SPEED, preview_m
+    slip = p.b - p.a * p.mass * u * u / (2.0 * p.cornering_stiffness_rear * wb)  # v/gamma
+
+    def mismatch(offset: float) -> float:
+        radius = RADIUS_M + offset
+        yaw_rate = u / radius
+        for _ in range(30):  # the CG moves on its circle at sqrt(u^2 + v^2)
+            yaw_rate = math.hypot(u, slip * yaw_rate) / radius
+        beta = math.atan2(slip * yaw_rate, u)
+        needed = yaw_rate * (wb + p.understeer_gradient * u * u) / u
+        cx, cy = -radius * math.sin(beta), radius * math.cos(beta)  # centre, vehicle axes
+        dx, dy = length - cx, -cy
+        psi_e = math.atan2(dy, dx) + math.pi / 2.0
+        y_e = (math.hypot(dx, dy) - RADIUS_M) / math.cos(psi_e)
+        law = math.atan(2.0 * wb * (3.0 * y_e - length * math.tan(psi_e)) / length**2)
+        return law - needed
+
+    return brentq(mismatch, -5.0, 5.0, xtol=1e-12)
+
+
+def _steady_offset_small_angle(preview_m: float) -> float:
+    """The same to first order in 1/R: (K u^2 L^2 / (2l) - 2 L v/gamma) / (3 R)."""
+    p = load_vehicle_params(DEFAULT_VEHICLE_FILE)
+    wb, u, length = p.wheelbase, SPEED, preview_m
+    slip = p.b - p.a * p.mass * u * u / (2.0 * p.cornering_stiffness_rear * wb)
+    return (p.understeer_gradient * u * u * length**2 / (2.0 * wb) - 2.0 * length * slip) / (
+        3.0 * RADIUS_M)
+
+
+def test_circle_offset_matches_the_steady_state_and_the_fit_inverts_it(evaluator):
+    for preview in (20.0, 40.0):
+        simulated = evaluator.circle(preview)
+        assert simulated == pytest.approx(_steady_offset_exact(preview), rel=1e-3)
+    # the first-order closed form is close at short preview, its error grows like (L/R)^2
+    assert evaluator.circle(20.0) == pytest.approx(_steady_offset_small_angle(20.0), rel=0.01)
+    paper = paper_targets()
+    space = SearchSpace(preview_m=(35.0, 40.0), preview_step_m=5.0, refine_evals=15)
+    fit = fit_circle(evaluator, paper, space)
+    exact = brentq(lambda length: _steady_offset_exact(length) - paper[CIRCLE_METRIC], 15, 80)
+    assert fit.preview_m == pytest.approx(exact, abs=0.1)
+    assert abs(fit.y_e_mean_m / paper[CIRCLE_METRIC] - 1.0) < 0.005
+
+
+def test_scenarios_use_the_committed_fit():
+    table = pd.read_csv(REPO / "results" / "tables" / "calibration.csv").set_index("item")
+    value = table["value"]
+    shift = value["lane_change.shift_length_m"]
+    case = LaneChangeCase(value["lane_change.form"],
+                          float(value["lane_change.preview_distance_m"]),
+                          None if pd.isna(shift) else float(shift))
+    readings = (value["lane_change.metrics.y_e_max"], value["lane_change.metrics.t_s"])
+    base = lane_change_base()
+    assert lane_change_data(base, case, readings) == base
+    circle = read_toml(SCENARIO_DIR / "circle_300.toml")
+    assert circle["control"]["preview_distance_m"] == float(
+        value["circle_300.preview_distance_m"])
+
+
+def test_cli_writes_a_table_that_reproduces_its_own_numbers(cli, tmp_path, evaluator):
+    result = cli("calibrate", "--out", str(tmp_path), "--grid-step", "20", "--refine-evals",
+                 "0")
+    assert result.code == 0, result.err
+    table = pd.read_csv(tmp_path / "tables" / "calibration.csv").set_index("item")
+    candidates = pd.read_csv(tmp_path / "tables" / "calibration_candidates.csv")
+    assert len(candidates) == 8
+    assert table.loc["plant", "value"] == "single_track"
+    paper = paper_targets()
+    metrics = {m: float(table.loc[f"table1.{m}", "value"]) for m in TRACKING_METRICS}
+    for name, model in metrics.items():
+        assert table.loc[f"table1.{name}", "residual"] == pytest.approx(
+            model / paper[name] - 1.0, rel=1e-5)
+    assert float(table.loc["objective.table1", "value"]) == pytest.approx(
+        min(candidates["objective"]), rel=1e-5)
+    # the reported model values are those of a fresh run at the reported settings
+    shift = table.loc["lane_change.shift_length_m", "value"]
+    case = LaneChangeCase(table.loc["lane_change.form", "value"],
+                          float(table.loc["lane_change.preview_distance_m", "value"]),
+                          None if pd.isna(shift) else float(shift))
+    readings = (table.loc["lane_change.metrics.y_e_max", "value"],
+                table.loc["lane_change.metrics.t_s", "value"])
+    fresh = evaluator.lane_change(case)[readings]
+    for name, model in metrics.items():
+        assert fresh[name] == pytest.approx(model, rel=1e-5)
