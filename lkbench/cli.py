@@ -381,10 +381,11 @@ def design_command(
 def calibrate_command(
     plant: Annotated[str, typer.Option(help="plant the cubic-curve runs use")] = "single_track",
     out: Annotated[
-        Path, typer.Option(help="writes OUT/tables/calibration{,_candidates}.csv")
-    ] = RESULTS_DIR,
+        Path | None, typer.Option(help="writes OUT/tables/calibration{,_candidates}.csv "
+                                       "(default: the repository's results/)")
+    ] = None,
     grid_step: Annotated[
-        float, typer.Option(min=0.5, help="coarse-grid step of L [m] (shift length: twice it)")
+        float, typer.Option(min=0.5, help="coarse-grid step of L in m (shift length: twice it)")
     ] = 5.0,
     refine_evals: Annotated[
         int, typer.Option(min=0, help="model runs of each local refinement (0: grid only)")
@@ -409,7 +410,7 @@ def calibrate_command(
     stdout.print(shown)
     for problem in cal.scenario_differences(fit):
         stdout.print(f"differs: {problem}", markup=False, highlight=False, soft_wrap=True)
-    paths = cal.write_calibration(fit, out)
+    paths = cal.write_calibration(fit, out or RESULTS_DIR)
     stdout.print(f"wrote {', '.join(map(str, paths))} ({fit.runs} runs, "
                  f"{fit.failed_runs} diverged, {wall:.1f} s)")
 
