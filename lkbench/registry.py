@@ -103,6 +103,12 @@ class Registry(Mapping[str, FactoryT], Generic[FactoryT]):
         self._lazy.pop(name, None)
         self._loaded[name] = factory
 
+    def unregister(self, name: str) -> None:
+        """Remove ``name`` (a factory registered in this session, or a built-in)."""
+        self._read_entry_points()
+        self._lazy.pop(name, None)
+        self._loaded.pop(name, None)
+
     def __getitem__(self, name: str) -> FactoryT:
         self._read_entry_points()
         if name not in self._loaded:

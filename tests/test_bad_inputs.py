@@ -29,6 +29,13 @@ seeds = [0, 1]
 """
 
 
+def replaced(text: str, old: str, new: str) -> str:
+    """``text`` with ``old`` replaced; a mutation that finds nothing to replace is a bug of
+    the test, not a passing case."""
+    assert old in text, old
+    return text.replace(old, new)
+
+
 def assert_clean_failure(result, message: str, out: Path) -> None:
     """Exit 2, exactly one line on stderr containing ``message``, no traceback, no output."""
     assert result.code == 2, (result.code, result.err)
@@ -44,37 +51,38 @@ def assert_clean_failure(result, message: str, out: Path) -> None:
 
 SCENARIO_FILES = [
     ("unknown top-level key", "colour = 'red'\n" + GOOD_SCENARIO, "colour: unknown key"),
-    ("wrong type", GOOD_SCENARIO.replace("speed_m_s = 22.0", 'speed_m_s = "fast"'),
+    ("wrong type", replaced(GOOD_SCENARIO, "speed_m_s = 22.0", 'speed_m_s = "fast"'),
      "speed_m_s:"),
-    ("zero speed", GOOD_SCENARIO.replace("speed_m_s = 22.0", "speed_m_s = 0.0"), "speed_m_s:"),
-    ("negative speed", GOOD_SCENARIO.replace("speed_m_s = 22.0", "speed_m_s = -22.0"),
+    ("zero speed", replaced(GOOD_SCENARIO, "speed_m_s = 22.0", "speed_m_s = 0.0"), "speed_m_s:"),
+    ("negative speed", replaced(GOOD_SCENARIO, "speed_m_s = 22.0", "speed_m_s = -22.0"),
      "speed_m_s:"),
-    ("infinite duration", GOOD_SCENARIO.replace("duration_s = 8.0", "duration_s = inf"),
+    ("infinite duration", replaced(GOOD_SCENARIO, "duration_s = 13.5", "duration_s = inf"),
      "duration_s: must be a finite number"),
-    ("NaN speed", GOOD_SCENARIO.replace("speed_m_s = 22.0", "speed_m_s = nan"),
+    ("NaN speed", replaced(GOOD_SCENARIO, "speed_m_s = 22.0", "speed_m_s = nan"),
      "speed_m_s: must be a finite number"),
     ("negative noise", GOOD_SCENARIO + "\n[noise]\nposition_m = -0.01\n", "noise.position_m:"),
     ("negative added mass", GOOD_SCENARIO + "\n[perturbation]\nadded_mass_kg = -100.0\n",
      "perturbation.added_mass_kg:"),
-    ("zero radius", GOOD_SCENARIO.replace('{ type = "line", length_m = 400.0 }',
+    ("zero radius", replaced(GOOD_SCENARIO, '{ type = "line", length_m = 76.0 }',
                                           '{ type = "arc", length_m = 40.0, radius_m = 0.0 }'),
      "road.segments.0.arc.radius_m:"),
-    ("unknown segment type", GOOD_SCENARIO.replace('type = "line"', 'type = "spiral"'),
+    ("unknown segment type", replaced(GOOD_SCENARIO, 'type = "line"', 'type = "spiral"'),
      "road.segments.0:"),
-    ("unknown nested key", GOOD_SCENARIO.replace("rate_hz = 100.0", "rate_hz = 100.0\nfoo = 1"),
+    ("unknown nested key", replaced(GOOD_SCENARIO, "rate_hz = 100.0", "rate_hz = 100.0\nfoo = 1"),
      "control.foo: unknown key"),
-    ("missing required key", GOOD_SCENARIO.replace("speed_m_s = 22.0", ""),
+    ("missing required key", replaced(GOOD_SCENARIO, "speed_m_s = 22.0", ""),
      "speed_m_s: required key is missing"),
-    ("malformed TOML", GOOD_SCENARIO.replace("[road]", "[road"), "malformed TOML"),
-    ("zero lane step", GOOD_SCENARIO.replace("offset_m = 3.5", "offset_m = 0.0"), "lane_step:"),
-    ("shift without offset", GOOD_SCENARIO.replace('{ type = "line", length_m = 400.0 }',
+    ("malformed TOML", replaced(GOOD_SCENARIO, "[road]", "[road"), "malformed TOML"),
+    ("zero lane step", GOOD_SCENARIO + "\n[lane_step]\ntime_s = 1.0\noffset_m = 0.0\n",
+     "lane_step:"),
+    ("shift without offset", replaced(GOOD_SCENARIO, '{ type = "line", length_m = 76.0 }',
                                                    '{ type = "shift", length_m = 30.0 }'),
      "road.segments.0.shift.offset_m: required key is missing"),
     ("road and double lane change", GOOD_SCENARIO + "\n[double_lane_change]\n",
      "give exactly one of [road] and [double_lane_change]"),
-    ("negative lane offset", GOOD_DLC.replace("lane_offset_m = 3.5", "lane_offset_m = -3.5"),
+    ("negative lane offset", replaced(GOOD_DLC, "lane_offset_m = 3.5", "lane_offset_m = -3.5"),
      "double_lane_change.lane_offset_m:"),
-    ("unknown double lane change key", GOOD_DLC.replace("exit_m = 50.0", "exit_m = 50.0\nw = 2"),
+    ("unknown double lane change key", replaced(GOOD_DLC, "exit_m = 50.0", "exit_m = 50.0\nw = 2"),
      "double_lane_change.w: unknown key"),
 ]
 

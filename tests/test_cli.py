@@ -27,7 +27,7 @@ def test_run_writes_config_timeseries_metrics_and_figure(cli, tmp_path):
     assert config["plant"] == "single_track" and config["controller"] == "cubic"
     assert config["control"]["rate_hz"] == 100.0  # defaults are resolved
     series = pd.read_csv(folder / "timeseries.csv")
-    assert len(series) == 800
+    assert len(series) == round(config["duration_s"] * config["control"]["rate_hz"])
     assert {"time_s", "x_m", "y_m", "yaw_rad", "steer_rad", "ay_m_s2",
             "meas_preview_offset_m"} <= set(series.columns)
     assert (folder / "figure.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -76,15 +76,26 @@ def test_set_overrides_and_seed_change_results(cli, tmp_path):
     assert json.loads(base.out) != json.loads(other.out)
 
 
-def test_table_lists_every_registered_controller_by_default(cli, tmp_path):
+@pytest.fixture
+def diverging_controller():
+    """A registered controller that steers the wrong way (removed after the test)."""
+    from lkbench.registry import CONTROLLERS, register_controller
+    from tests.plugins.crashing import Diverge
+
+    register_controller("test_diverge")(Diverge)
+    yield "test_diverge"
+    CONTROLLERS.unregister("test_diverge")
+
+
+def test_table_lists_every_registered_controller_by_default(cli, tmp_path, diverging_controller):
     from lkbench.registry import CONTROLLERS
 
     result = cli("run", "lane_change", "--plant", "single_track", "--out", str(tmp_path))
-    # the default comparison completes even though heading_hinf diverges on the lane change
-    # (docs/control.md): the failure is a column of the table and a line, exit 0
+    # the default comparison completes although one controller diverges: the failure is a
+    # column of the table and a line, exit 0; every built-in controller completes
     assert result.code == 0, result.err
     failed = [line for line in result.out.splitlines() if line.startswith("failed: ")]
-    assert any("heading_hinf on single_track diverged" in line for line in failed)
+    assert len(failed) == 1 and f"{diverging_controller} on single_track diverged" in failed[0]
     for name in CONTROLLERS:
         assert name in result.out
         written = (tmp_path / "lane_change" / "single_track" / name / "metrics.json").exists()

@@ -9,7 +9,8 @@ from lkbench.study.sweep_spec import load_sweep
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _sweep(tmp_path: Path, controller: str, seeds: str = "[0, 1, 2, 3]") -> Path:
+def _sweep(tmp_path: Path, controller: str, seeds: str = "[0, 1, 2, 3]",
+           duration_s: float = 3.0) -> Path:
     path = tmp_path / "faults.toml"
     path.write_text(f'''
 name = "faults"
@@ -18,7 +19,7 @@ plant = "single_track"
 controllers = ["{controller}"]
 seeds = {seeds}
 [set]
-"duration_s" = 3.0
+"duration_s" = {duration_s}
 "noise.yaw_deg" = 0.5
 [set.controllers."{controller}"]
 marker = "{tmp_path / 'crashed'}"
@@ -48,7 +49,9 @@ def test_a_run_that_always_kills_its_worker_fails_after_bounded_attempts(tmp_pat
 
 def test_a_diverging_run_is_recorded_with_its_reason(tmp_path, monkeypatch):
     monkeypatch.chdir(REPO)
-    sweep = load_sweep(str(_sweep(tmp_path, "tests.plugins.crashing:Diverge", "[0, 1]")), [])
+    # long enough for the lane shift of lane_change (from 3.45 s) to take the car away
+    sweep = load_sweep(str(_sweep(tmp_path, "tests.plugins.crashing:Diverge", "[0, 1]", 8.0)),
+                       [])
     outcome = run_sweep(sweep, tmp_path / "out", workers=1)
     assert outcome.failed == 2
     for record in read_records(outcome.folder / RECORDS_FILE).values():

@@ -14,7 +14,7 @@ def test_example_plugin_runs_and_settles(cli, tmp_path, monkeypatch):
                  "examples.preview_pd:PreviewPD", "--json", "--out", str(tmp_path))
     assert result.code == 0, result.err
     metrics = json.loads(result.out)
-    assert metrics["t_s_s"] is not None and metrics["t_s_s"] < 5.0
+    assert metrics["t_s_s"] is not None and metrics["t_s_s"] < 10.0  # reaches the new lane
     folder = tmp_path / "lane_change" / "single_track" / "examples.preview_pd_PreviewPD"
     assert (folder / "metrics.json").exists()
 

@@ -22,7 +22,8 @@ from lkbench.replay.trajectory import TRAJECTORY_FILE, Trajectory
 from tests.test_bad_inputs import assert_clean_failure
 
 DURATION_S = 1.5
-"""Long enough to include the lane step at 1.0 s of the lane change."""
+"""Long enough to include the lane step at 1.0 s the runs are given (``LANE_STEP``)."""
+LANE_STEP = ("--set", "lane_step.time_s=1.0", "--set", "lane_step.offset_m=3.5")
 FPS = 10
 FRAMES = 15  # t = 0.0, 0.1, ..., 1.4 (the last sample is at 1.49 s)
 SMALL = ("--fps", str(FPS), "--width", "160", "--height", "96")
@@ -36,7 +37,7 @@ def runs(tmp_path_factory) -> Path:
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(sys, "argv", ["lkbench", "run", "lane_change", "--plant", plant,
                                         "-c", "cubic", "--set", f"duration_s={DURATION_S}",
-                                        "--out", str(out / plant)])
+                                        *LANE_STEP, "--out", str(out / plant)])
             try:
                 main()
             except SystemExit as exc:
