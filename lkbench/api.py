@@ -17,11 +17,18 @@ import pandas as pd
 import tomli_w
 
 from lkbench.errors import LkbenchError
-from lkbench.registry import CONTROLLERS, default_plant, unknown_controller, unknown_plant
-from lkbench.scenario.config import Scenario
+from lkbench.outputs import check_output_folder, check_replaceable
+from lkbench.registry import (
+    CONTROLLERS,
+    check_option_tables,
+    default_plant,
+    unknown_controller,
+    unknown_plant,
+)
+from lkbench.scenario.config import Scenario, check_seed
 from lkbench.scenario.config import load_scenario as _load_scenario
 from lkbench.sim.loop import resolve_setup
-from lkbench.sim.runner import RunResult, run_one, write_run
+from lkbench.sim.runner import RunResult, run_folder, run_one, write_run
 from lkbench.study.sweep import aggregate_table, read_records, run_sweep, sweep_folder
 from lkbench.study.sweep_spec import load_sweep
 
@@ -103,16 +110,22 @@ def run(
     >>> round(result.metrics["delta_max_deg"], 1) > 0
     True
     """
+    check_seed(seed, "seed")
+    if out is not None:
+        check_output_folder(Path(out), "out")
     if isinstance(scenario, Scenario):
         if overrides:
             raise LkbenchError("overrides: give them to load_scenario() with a Scenario")
         loaded = scenario
     else:
         loaded = load_scenario(scenario, overrides)
+    check_option_tables(loaded)
     setup = resolve_setup(loaded, controller, plant, seed)
     problem = unknown_plant(setup.plant) or unknown_controller(setup.controller)
     if problem:
         raise LkbenchError(problem)
+    if out is not None:
+        check_replaceable(run_folder(Path(out), loaded, setup))
     result = run_one(loaded, setup)
     if out is not None:
         write_run(result, Path(out))
@@ -168,6 +181,7 @@ def sweep(
     SweepResult
         The aggregate table and the counts.
     """
+    check_output_folder(Path(out), "out")
     loaded = load_sweep(str(sweep_file), list(CONTROLLERS), _override_strings(overrides))
     for run_ in loaded.runs:
         problem = unknown_plant(run_.plant or default_plant()) or unknown_controller(

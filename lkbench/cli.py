@@ -1,7 +1,9 @@
 """The ``lkbench`` command line.
 
 Every user-facing failure (bad file, bad key, unknown name, failed design) prints one
-line ``error: ...`` on stderr and exits with code 2; nothing is written for it.
+line ``error: ...`` on stderr and exits with code 2; nothing is written for it. A run or
+a write that cannot finish prints one line and exits with code 1. Every output option is
+checked before any work (``lkbench.outputs``).
 """
 
 from __future__ import annotations
@@ -23,17 +25,32 @@ from rich.table import Table
 from lkbench._version import __version__
 from lkbench.data import golden_file as shipped_golden_file
 from lkbench.errors import LkbenchError, RunFailed
+from lkbench.outputs import (
+    check_output_file,
+    check_output_folder,
+    check_replaceable,
+    folder_name,
+    output_path,
+)
 from lkbench.registry import (
     CONTROLLERS,
     PLANTS,
+    check_option_tables,
     default_plant,
     unknown_controller,
     unknown_plant,
 )
 from lkbench.results import json_safe
-from lkbench.scenario.config import SCENARIO_DIR, load_scenario, scenario_names
+from lkbench.scenario.config import SCENARIO_DIR, check_seed, load_scenario, scenario_names
 from lkbench.sim.loop import ProgressCallback, resolve_setup
-from lkbench.sim.runner import RunResult, metrics_table, run_one, write_comparison, write_run
+from lkbench.sim.runner import (
+    RunResult,
+    metrics_table,
+    run_folder,
+    run_one,
+    write_comparison,
+    write_run,
+)
 from lkbench.study.claims import CLAIM_NOTES
 from lkbench.study.dask_backend import DaskSubmitter
 from lkbench.study.golden import compare, read_golden, tables_to_json, write_golden
@@ -149,12 +166,16 @@ def run(
 ) -> None:
     """Run a scenario in closed loop and write DIR/<scenario>/<plant>/<controller>/ (and
     DIR/<scenario>/<plant>/comparison.png when several controllers run)."""
+    check_seed(seed)
+    check_output_folder(out)
     loaded = load_scenario(scenario, overrides)
+    check_option_tables(loaded)
     explicit = controller or ([loaded.spec.controller] if loaded.spec.controller else [])
     names = explicit or sorted(CONTROLLERS)
     setups = [resolve_setup(loaded, name, plant, seed) for name in names]
-    for setup in setups:  # fail on an unknown name before anything runs
+    for setup in setups:  # fail on an unknown name or an occupied folder before any run
         _check_names(setup.plant, setup.controller)
+        check_replaceable(run_folder(out, loaded, setup))
     progress = LazyProgress()
     results: list[RunResult] = []
     failures: dict[str, RunFailed] = {}
@@ -213,6 +234,7 @@ def sweep(
     ] = None,
 ) -> None:
     """Run every point of a sweep in parallel; resumes where an earlier invocation stopped."""
+    check_output_folder(out)
     loaded = load_sweep(file, sorted(CONTROLLERS))
     for run_ in loaded.runs:
         _check_names(run_.plant or default_plant(), run_.controller)
@@ -231,6 +253,10 @@ def sweep(
         if submitter is not None:
             submitter.close()
     progress.close()
+    if outcome.ignored:
+        stderr.print(f"warning: {outcome.folder / 'runs.jsonl'}: {outcome.ignored} line(s) "
+                     "that are not records of lkbench were ignored; their runs were done "
+                     "again", markup=False, highlight=False, soft_wrap=True)
     stdout.print(
         f"{outcome.total} runs: {outcome.skipped} already done, {outcome.ran} run now, "
         f"{outcome.failed} failed; results in {outcome.folder}"
@@ -262,10 +288,13 @@ def reproduce_command(
 ) -> None:
     """Regenerate the paper's Tables 1-4, the J-turn, the designs and the standard
     manoeuvres in OUT (default ./results) and the Markdown report."""
+    report_file = report if report is not None else out / "results.md"
+    check_output_folder(out)
+    check_output_folder(cache, "--cache")
+    check_output_file(report_file, "--report")
     start = time.perf_counter()
     outcome = _reproduce_into(cache, out, workers, overrides)
     wall = time.perf_counter() - start
-    report_file = report if report is not None else out / "results.md"
     write_results_doc(outcome.tables, report_file,
                       reproduce_header(outcome, wall, workers or os.cpu_count() or 1),
                       CLAIM_NOTES)
@@ -297,9 +326,6 @@ def check(
     """Regenerate every metric from scratch and compare with the golden metrics (exit 1 if
     moved)."""
     golden_path = golden_file if golden_file is not None else shipped_golden_file()
-    if not golden_path.exists():
-        raise LkbenchError(f"{golden_path}: file not found (run lkbench reproduce "
-                           "--update-golden)")
     unknown = sorted(set(only or ()) - set(TABLES))
     if unknown:
         raise LkbenchError(f"--only: unknown table {unknown[0]!r} (known: {', '.join(TABLES)})")
@@ -341,7 +367,8 @@ def jturn_command(
     """Open-loop J-turn on every model (paper Fig. 3): DIR/jturn/{jturn.json, fig3_jturn.png}."""
     from lkbench.maneuvers.jturn import run_study
 
-    target = out / Path(scenario).stem
+    check_output_folder(out)
+    target = output_path(out, folder_name(Path(scenario).stem))
     summary = run_study(scenario, target)
     for case, result in summary["cases"].items():
         table = Table(title=f"J-turn {case} at {summary['speed_m_s']:g} m/s")
@@ -367,7 +394,8 @@ def maneuver_command(
     DIR/<name>/{summary.json, CSVs, figures}."""
     from lkbench.maneuvers.procedure import flat_metrics, run_maneuver
 
-    target = out / Path(name).stem
+    check_output_folder(out)
+    target = output_path(out, folder_name(Path(name).stem))
     summary = run_maneuver(name, target, plant)
     metrics = flat_metrics(summary)
     table = Table(title=f"{summary['maneuver']} ({summary['procedure']})")
@@ -402,10 +430,11 @@ def design_command(
     """Design an H∞ controller: γ_opt, γ, order, poles, verified H∞ norm; write Fig. 6."""
     from lkbench.study import design
 
+    check_output_folder(out)
     loaded = load_scenario(scenario, overrides)
     context = design.scenario_context(loaded, controller)
     report = design.design_report(controller, context)
-    figure = design.write_bode_figure(context, out / f"{loaded.name}_fig6_bode.png")
+    figure = design.write_bode_figure(context, output_path(out, f"{loaded.name}_fig6_bode.png"))
     report["figure"] = str(figure)
     if as_json:
         sys.stdout.write(json.dumps(report, indent=2) + "\n")
@@ -431,6 +460,7 @@ def leaderboard_command(
     """Every registered controller on every scenario: OUT/leaderboard.{csv,md}."""
     from lkbench.study import leaderboard
 
+    check_output_folder(out)
     controllers = sorted(CONTROLLERS)
     chosen_plant = plant or default_plant()
     for name in controllers:
@@ -438,7 +468,7 @@ def leaderboard_command(
     progress = LazyProgress()
     start = time.perf_counter()
     try:
-        table = leaderboard.leaderboard(controllers, chosen_plant, out / "leaderboard",
+        table = leaderboard.leaderboard(controllers, chosen_plant, output_path(out, "leaderboard"),
                                         workers or os.cpu_count() or 1,
                                         progress.task("leaderboard"))
     finally:
@@ -462,14 +492,22 @@ def render_command(
     ),
 ) -> None:
     """Offscreen video of a multibody run with its target lane (see docs/render.md)."""
-    from lkbench.replay.render import RenderOptions, frame_count, load_replay, render_frames
+    from lkbench.replay.render import (
+        RenderOptions,
+        check_frame_count,
+        frame_count,
+        load_replay,
+        render_frames,
+    )
     from lkbench.replay.video import video_writer, write_video
 
     options = RenderOptions(fps, width, height, camera)
     options.check()
-    target = out if out is not None else run_dir / "render.gif"
+    target = out if out is not None else output_path(run_dir, "render.gif")
+    check_output_file(target)
     writer = video_writer(target, width, height)
     replay = load_replay(run_dir)
+    check_frame_count(replay, options)
     progress = LazyProgress()
     start = time.perf_counter()
     try:
@@ -496,9 +534,18 @@ def list_names() -> None:
 
 
 def main() -> None:
-    """Console-script entry point: one-line errors with exit code 2."""
+    """Console-script entry point: one-line errors, exit code 2 (bad input) or 1."""
     try:
         app()
     except LkbenchError as exc:
-        stderr.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        _error(str(exc))
         raise SystemExit(exc.exit_code) from None
+    except OSError as exc:  # the system refused a read or write that no check foresaw
+        where = f"{exc.filename}: " if exc.filename else ""
+        _error(f"{where}{exc.strerror or type(exc).__name__}")
+        raise SystemExit(1) from None
+
+
+def _error(message: str) -> None:
+    stderr.print(f"error: {' '.join(message.split())}", markup=False, highlight=False,
+                 soft_wrap=True)

@@ -1,4 +1,5 @@
-"""Errors that the CLI reports as one line with exit code 2."""
+"""Errors that the CLI reports as one line: exit code 2 for bad input, 1 for a run or a
+write that cannot finish."""
 
 from __future__ import annotations
 
@@ -18,6 +19,14 @@ class RunFailed(LkbenchError):
 
     Not bad input, so the CLI exits with 1; sweeps record it as a failed run.
     """
+
+    exit_code = 1
+
+
+class WriteFailed(LkbenchError):
+    """An output that could not be written for the system's reasons: a full disk, a file
+    size limit, an I/O error. Not bad input, so the CLI exits with 1; nothing partial is
+    left behind (``lkbench.outputs``)."""
 
     exit_code = 1
 

@@ -21,8 +21,9 @@ from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
 from lkbench.control.context import ControllerContext
-from lkbench.errors import LkbenchError
+from lkbench.errors import ConfigError, LkbenchError
 from lkbench.interfaces import Controller, Plant
+from lkbench.scenario.config import Scenario, dotted
 from lkbench.vehicle.context import PlantContext
 
 __all__ = [
@@ -36,6 +37,7 @@ __all__ = [
     "PlantFactory",
     "build_controller",
     "build_plant",
+    "check_option_tables",
     "controller_factory",
     "default_plant",
     "display_name",
@@ -244,6 +246,22 @@ def unknown_controller(name: str) -> str | None:
     if is_known_controller(name):
         return None
     return f"unknown controller {name!r} (known: {', '.join(CONTROLLERS)})"
+
+
+def check_option_tables(scenario: Scenario) -> None:
+    """Every ``[plants.NAME]`` and ``[controllers.NAME]`` table of ``scenario`` names a
+    registered plant or controller, or a plugin ``module:attribute`` (not imported here);
+    else a ConfigError naming the table, so that a misspelt name is not silently unused."""
+    for kind, tables, registry in (("plant", scenario.spec.plants, PLANTS),
+                                   ("controller", scenario.spec.controllers, CONTROLLERS)):
+        for name in tables:
+            module, colon, attribute = name.partition(":")
+            plugin = kind == "controller" and colon and module and attribute
+            if not plugin and name not in registry:
+                raise ConfigError(scenario.source, dotted((f"{kind}s", name)),
+                                  f"options of an unknown {kind} (known: {', '.join(registry)}"
+                                  + (", or a plugin MODULE:ATTRIBUTE)" if kind == "controller"
+                                     else ")"))
 
 
 def is_known_controller(name: str) -> bool:

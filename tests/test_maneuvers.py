@@ -33,6 +33,7 @@ from lkbench.maneuvers.sine_with_dwell import (
 )
 from lkbench.maneuvers.steady_circular import gradients
 from lkbench.maneuvers.step_steer import StepSteerSpec, linear_amplitude_deg, step_metrics
+from lkbench.outputs import MARKER
 from lkbench.validation import read_toml
 from lkbench.vehicle.linear_response import linear_response
 from lkbench.vehicle.params import GRAVITY, load_vehicle_params
@@ -385,4 +386,5 @@ def test_cli_maneuver_runs_one_plant(tmp_path: Path) -> None:
     assert "left.yaw_rate_gain_1_s" in result.output
     folder = tmp_path / "iso7401_step_steer"
     assert {p.name for p in folder.iterdir()} == {
-        "summary.json", "single_track_left.csv", "single_track_right.csv", "single_track.png"}
+        MARKER, "summary.json", "single_track_left.csv", "single_track_right.csv",
+        "single_track.png"}

@@ -17,6 +17,7 @@ from PIL import Image, ImageSequence
 
 from lkbench.cli import main
 from lkbench.headless import prefer_egl
+from lkbench.outputs import MARKER
 from lkbench.replay.render import RenderOptions, _draw_lane, frame_rows, load_replay, render_frames
 from lkbench.replay.trajectory import TRAJECTORY_FILE, Trajectory
 from tests.test_bad_inputs import assert_clean_failure
@@ -93,7 +94,8 @@ def test_render_default_output_is_a_gif_in_the_run_dir(cli, runs, tmp_path):
     assert result.code == 0, result.err
     with Image.open(folder / "render.gif") as gif:
         assert gif.n_frames == 3 and gif.size == (64, 48)
-    assert sorted(p.name for p in folder.iterdir() if p.name.startswith(".")) == []
+    hidden = {p.name for p in folder.iterdir() if p.name.startswith(".")}
+    assert hidden == {MARKER}  # the run folder's own marker; no temporary file is left
 
 
 def test_render_mp4(cli, runs, tmp_path):

@@ -27,6 +27,7 @@ from pydantic import Field, model_validator
 from lkbench.errors import LkbenchError
 from lkbench.maneuvers.open_loop import ModelSpec, ramp_step, simulate_open_loop
 from lkbench.maneuvers.response import first_crossing
+from lkbench.outputs import check_replaceable, write_directory_atomically
 from lkbench.results import json_safe, write_json
 from lkbench.scenario.config import SCENARIO_DIR
 from lkbench.validation import StrictModel, read_toml, validate
@@ -104,10 +105,11 @@ def metrics(spec: JTurnSpec, run: pd.DataFrame) -> dict[str, float]:
 
 
 def run_study(name_or_path: str, out_dir: Path) -> dict[str, Any]:
-    """Run every model on every case, write ``jturn.json``, Fig. 3 and the time series."""
+    """Run every model on every case; write ``out_dir`` atomically (``jturn.json``,
+    Fig. 3 and the time series)."""
     spec, path = load_jturn(name_or_path)
     vehicle_file = path.parent / spec.vehicle_file if spec.vehicle_file else DEFAULT_VEHICLE_FILE
-    out_dir.mkdir(parents=True, exist_ok=True)
+    check_replaceable(out_dir)
     summary: dict[str, Any] = {
         "speed_m_s": spec.speed_m_s,
         "steering_ratio": load_vehicle_params(vehicle_file).steering_ratio,
@@ -115,13 +117,14 @@ def run_study(name_or_path: str, out_dir: Path) -> dict[str, Any]:
         "cases": {},
     }
     runs: dict[float, dict[str, pd.DataFrame]] = {}
+    frames: dict[str, pd.DataFrame] = {}
     for amplitude in spec.steering_wheel_angles_deg:
         case = f"{amplitude:g}deg"
         runs[amplitude] = {}
         models = {}
         for model in spec.models:
             run = simulate(spec, model, amplitude, vehicle_file, str(path))
-            run.to_csv(out_dir / f"{case}_{model.label}.csv", index=False)
+            frames[f"{case}_{model.label}.csv"] = run
             runs[amplitude][model.label] = run
             models[model.label] = json_safe(metrics(spec, run))
         reference = models[spec.reference]
@@ -137,8 +140,14 @@ def run_study(name_or_path: str, out_dir: Path) -> dict[str, Any]:
                 if label != spec.reference
             },
         }
-    write_json(out_dir / "jturn.json", summary)
-    plot(spec, runs, out_dir / "fig3_jturn.png")
+
+    def fill(folder: Path) -> None:
+        for name, frame in frames.items():
+            frame.to_csv(folder / name, index=False)
+        write_json(folder / "jturn.json", summary)
+        plot(spec, runs, folder / "fig3_jturn.png")
+
+    write_directory_atomically(out_dir, fill)
     return summary
 
 

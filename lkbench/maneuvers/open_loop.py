@@ -18,6 +18,7 @@ import pandas as pd
 from pydantic import Field
 
 from lkbench.interfaces import Pose, VehicleState
+from lkbench.outputs import Name
 from lkbench.registry import PlantContext, plant_factory
 from lkbench.validation import StrictModel
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
@@ -29,7 +30,8 @@ SteeringProfile = Callable[[float], float]
 class ModelSpec(StrictModel):
     """One vehicle model of a comparison: a registered plant with its options."""
 
-    label: str = Field(min_length=1)
+    label: Name
+    """Names the model's files (``lkbench.outputs.Name``)."""
     plant: str = Field(min_length=1)
     options: dict[str, Any] = Field(default_factory=dict)
 

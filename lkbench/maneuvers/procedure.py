@@ -20,8 +20,9 @@ from pydantic import Field, model_validator
 from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import VehicleState
 from lkbench.maneuvers.open_loop import ModelSpec, SteeringProfile, simulate_open_loop
+from lkbench.outputs import check_replaceable, write_directory_atomically
 from lkbench.registry import PlantContext, plant_factory, unknown_plant
-from lkbench.results import write_directory_atomically, write_json
+from lkbench.results import write_json
 from lkbench.scenario.config import SCENARIO_DIR, resolve_named_file
 from lkbench.validation import StrictModel, read_toml, validate
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
@@ -194,6 +195,7 @@ def run_maneuver(
     maneuver = load_maneuver(name_or_path)
     models = select_models(maneuver, plants)
     check_model_options(maneuver, models)
+    check_replaceable(out_dir)
     summary: dict[str, Any] = {"maneuver": maneuver.spec.name,
                                "procedure": maneuver.spec.procedure, "models": {}}
 

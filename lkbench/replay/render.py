@@ -114,6 +114,19 @@ def load_replay(run_dir: Path) -> Replay:
     return Replay(scenario, scenario.lane_reference(), model, trajectory)
 
 
+MAX_FRAMES = 100_000
+"""Most frames of one video (docs/limits.md): 55 min at 30 fps."""
+
+
+def check_frame_count(replay: Replay, options: RenderOptions) -> None:
+    """A one-line error, before any frame, for a video of more than ``MAX_FRAMES`` frames."""
+    span = float(replay.trajectory.time_s[-1] - replay.trajectory.time_s[0])
+    count = span * options.fps + 1
+    if count > MAX_FRAMES:
+        raise LkbenchError(f"--fps: {span:g} s of motion at {options.fps:g} fps is "
+                           f"{count:.6g} frames; at most {MAX_FRAMES:,} (lower --fps)")
+
+
 def frame_rows(time_s: np.ndarray, fps: float) -> np.ndarray:
     """Index of the sample nearest to each frame time t0, t0 + 1/fps, ... <= the last."""
     count = math.floor((time_s[-1] - time_s[0]) * fps + 1e-9) + 1

@@ -47,6 +47,8 @@ class Trajectory:
                                f"got {time_s.shape} and {qpos.shape}")
         if not (np.isfinite(time_s).all() and np.isfinite(qpos).all()):
             raise LkbenchError(f"{path}: non-finite values")
+        if len(time_s) > 1 and not (np.diff(time_s) > 0).all():
+            raise LkbenchError(f"{path}: time_s must increase from row to row")
         return cls(time_s, qpos)
 
 

@@ -10,9 +10,6 @@ width and height.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 from collections.abc import Callable, Generator, Iterable
 from pathlib import Path
 
@@ -20,6 +17,7 @@ import numpy as np
 from PIL import Image
 
 from lkbench.errors import LkbenchError
+from lkbench.outputs import atomic_file
 
 Writer = Callable[[Path, Iterable[np.ndarray], float], None]
 """Writes frames (H, W, 3) uint8 RGB at fps [1/s] to a path."""
@@ -74,15 +72,5 @@ def video_writer(path: Path, width: int, height: int) -> Writer:
 
 def write_video(path: Path, writer: Writer, frames: Iterable[np.ndarray], fps: float) -> None:
     """Write ``frames`` with ``writer`` to a temporary file, then move it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(handle)
-    staging = Path(name)
-    try:
+    with atomic_file(path) as staging:
         writer(staging, frames, fps)
-        staging.chmod(0o644)  # mkstemp's 0600 is for the unfinished file only
-        os.replace(staging, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            staging.unlink()
-        raise

@@ -2,7 +2,7 @@
 
 A scenario is a TOML file (the shipped ones: ``scenarios/``; see README). Validation is
 strict: unknown keys, wrong types, non-finite numbers and out-of-range values are errors
-that name the file and the dotted key.
+that name the file and the dotted key. Every bound below is justified in ``docs/limits.md``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pydantic import Field, model_validator
 
 from lkbench.data import scenario_dir
 from lkbench.errors import ConfigError, LkbenchError
+from lkbench.outputs import Name
 from lkbench.scenario.double_lane_change import DoubleLaneChange, layout
 from lkbench.scenario.road import Arc, Clothoid, Line, Road, RoadPoint, Segment, Shift, chain
 from lkbench.scenario.sensors import LaneReference
@@ -34,10 +35,37 @@ SCENARIO_DIR = scenario_dir()
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 
+# Bounds of the scenario schema (docs/limits.md says why each is where it is).
+MAX_DURATION_S = 3600.0
+MIN_RATE_HZ, MAX_RATE_HZ = 1.0, 10_000.0
+MAX_CONTROL_PERIODS = 1_000_000
+"""duration_s * rate_hz: rows of the time series."""
+MIN_SPEED_M_S, MAX_SPEED_M_S = 1.0, 70.0
+MIN_PREVIEW_M, MAX_PREVIEW_M = 1.0, 200.0
+MAX_STEER_DEG = 45.0
+MAX_STEER_RATE_DEG_S = 1000.0
+MAX_POSITION_NOISE_M = 10.0
+MAX_YAW_NOISE_DEG = 180.0
+MAX_LANE_OFFSET_M = 100.0
+"""Bound of max_lane_offset_m and of every lateral offset (lane shift, lane step, ISO 3888-1)."""
+MAX_ROAD_LENGTH_M = 100_000.0
+"""Bound of the sum of the segment lengths (and of each length)."""
+MIN_RADIUS_M = 1.0
+MAX_CURVATURE_1_M = 1.0 / MIN_RADIUS_M
+MAX_START_POSITION_M = 10_000.0
+MAX_HEADING_DEG = 360.0
+MAX_SEED = 2**63 - 1
+"""Seeds are stored as 64-bit integers (records, tables)."""
+
+Length = Annotated[float, Field(gt=0, le=MAX_ROAD_LENGTH_M)]
+Offset = Annotated[float, Field(ge=-MAX_LANE_OFFSET_M, le=MAX_LANE_OFFSET_M)]
+Curvature = Annotated[float, Field(ge=-MAX_CURVATURE_1_M, le=MAX_CURVATURE_1_M)]
+Seed = Annotated[int, Field(ge=0, le=MAX_SEED)]
+
 
 class LineSpec(StrictModel):
     type: Literal["line"]
-    length_m: Positive
+    length_m: Length
 
     def build(self, start: RoadPoint) -> Segment:
         return Line(self.length_m, start)
@@ -47,8 +75,8 @@ class ArcSpec(StrictModel):
     """Circular arc; ``radius_m`` > 0 and ``turn`` gives the side of the centre."""
 
     type: Literal["arc"]
-    length_m: Positive
-    radius_m: Positive
+    length_m: Length
+    radius_m: Annotated[float, Field(ge=MIN_RADIUS_M)]
     turn: Literal["left", "right"] = "left"
 
     def build(self, start: RoadPoint) -> Segment:
@@ -59,9 +87,9 @@ class ClothoidSpec(StrictModel):
     """Curvature changes linearly along the segment (signed, left > 0) [1/m]."""
 
     type: Literal["clothoid"]
-    length_m: Positive
-    curvature_start_1_m: float
-    curvature_end_1_m: float
+    length_m: Length
+    curvature_start_1_m: Curvature
+    curvature_end_1_m: Curvature
 
     def build(self, start: RoadPoint) -> Segment:
         return Clothoid(self.length_m, start, self.curvature_start_1_m, self.curvature_end_1_m)
@@ -71,8 +99,8 @@ class ShiftSpec(StrictModel):
     """Lane shift by ``offset_m`` (left > 0) over ``length_m`` along the start heading."""
 
     type: Literal["shift"]
-    length_m: Positive
-    offset_m: float
+    length_m: Length
+    offset_m: Offset
 
     def build(self, start: RoadPoint) -> Segment:
         return Shift(self.length_m, start, self.offset_m)
@@ -86,21 +114,29 @@ SegmentSpec = Annotated[
 class RoadSpec(StrictModel):
     """Centre line from the origin along +X, as chained segments."""
 
-    start_x_m: float = 0.0
-    start_y_m: float = 0.0
-    start_heading_deg: float = 0.0
+    start_x_m: Annotated[float, Field(ge=-MAX_START_POSITION_M, le=MAX_START_POSITION_M)] = 0.0
+    start_y_m: Annotated[float, Field(ge=-MAX_START_POSITION_M, le=MAX_START_POSITION_M)] = 0.0
+    start_heading_deg: Annotated[float, Field(ge=-MAX_HEADING_DEG, le=MAX_HEADING_DEG)] = 0.0
     segments: list[SegmentSpec] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _length(self) -> RoadSpec:
+        total = sum(segment.length_m for segment in self.segments)
+        if total > MAX_ROAD_LENGTH_M:
+            raise ValueError(f"the segments are {total:g} m long in all; at most "
+                             f"{MAX_ROAD_LENGTH_M:g} m")
+        return self
 
 
 class DoubleLaneChangeSpec(StrictModel):
     """ISO 3888-1 cone layout and path, generated from the vehicle's width
     (``lkbench.scenario.double_lane_change``); replaces ``[road]``."""
 
-    lane_offset_m: Positive = 3.5
+    lane_offset_m: Annotated[float, Field(gt=0, le=MAX_LANE_OFFSET_M)] = 3.5
     """Section 3's right-hand cone line to the left of section 1's [m]."""
-    approach_m: Positive = 50.0
+    approach_m: Length = 50.0
     """Straight from the start to section 1 [m]."""
-    exit_m: Positive = 50.0
+    exit_m: Length = 50.0
     """Straight after section 5 [m]."""
 
 
@@ -108,7 +144,7 @@ class LaneStepSpec(StrictModel):
     """At ``time_s`` the target lane becomes the one ``offset_m`` to the left (< 0: right)."""
 
     time_s: NonNegative
-    offset_m: float
+    offset_m: Offset
 
     @model_validator(mode="after")
     def _non_zero(self) -> LaneStepSpec:
@@ -120,17 +156,17 @@ class LaneStepSpec(StrictModel):
 class ControlSpec(StrictModel):
     """Settings shared by every controller and the steering actuator."""
 
-    rate_hz: Positive = 100.0
-    preview_distance_m: Positive = 20.0
-    max_steer_deg: Positive = 30.0
-    max_steer_rate_deg_s: Positive = 30.0
+    rate_hz: Annotated[float, Field(ge=MIN_RATE_HZ, le=MAX_RATE_HZ)] = 100.0
+    preview_distance_m: Annotated[float, Field(ge=MIN_PREVIEW_M, le=MAX_PREVIEW_M)] = 20.0
+    max_steer_deg: Annotated[float, Field(gt=0, le=MAX_STEER_DEG)] = 30.0
+    max_steer_rate_deg_s: Annotated[float, Field(gt=0, le=MAX_STEER_RATE_DEG_S)] = 30.0
 
 
 class NoiseSpec(StrictModel):
     """Uniform sensor noise on the measured pose: +-position_m on X and Y, +-yaw_deg on yaw."""
 
-    position_m: NonNegative = 0.0
-    yaw_deg: NonNegative = 0.0
+    position_m: Annotated[float, Field(ge=0, le=MAX_POSITION_NOISE_M)] = 0.0
+    yaw_deg: Annotated[float, Field(ge=0, le=MAX_YAW_NOISE_DEG)] = 0.0
 
 
 class PerturbationSpec(StrictModel):
@@ -160,12 +196,13 @@ class MetricsSpec(StrictModel):
 class ScenarioSpec(StrictModel):
     """Schema of a scenario file."""
 
-    name: str = Field(min_length=1)
+    name: Name
+    """Names the run's output folder (``lkbench.outputs.Name``)."""
     description: str = ""
-    duration_s: Positive
-    speed_m_s: Positive
-    seed: Annotated[int, Field(ge=0)] = 0
-    max_lane_offset_m: Positive = 10.0
+    duration_s: Annotated[float, Field(gt=0, le=MAX_DURATION_S)]
+    speed_m_s: Annotated[float, Field(ge=MIN_SPEED_M_S, le=MAX_SPEED_M_S)]
+    seed: Seed = 0
+    max_lane_offset_m: Annotated[float, Field(gt=0, le=MAX_LANE_OFFSET_M)] = 10.0
     """A run whose CG gets farther than this from the target lane is stopped as diverged."""
     plant: str | None = None
     controller: str | None = None
@@ -182,8 +219,12 @@ class ScenarioSpec(StrictModel):
 
     @model_validator(mode="after")
     def _steps_fit(self) -> ScenarioSpec:
-        if self.control.rate_hz * self.duration_s < 1.0:
+        periods = self.control.rate_hz * self.duration_s
+        if periods < 1.0:
             raise ValueError("duration_s is shorter than one control period")
+        if periods > MAX_CONTROL_PERIODS:
+            raise ValueError(f"duration_s * control.rate_hz is {periods:.6g} control periods; "
+                             f"at most {MAX_CONTROL_PERIODS:,} (rows of the time series)")
         if (self.road is None) == (self.double_lane_change is None):
             raise ValueError("give exactly one of [road] and [double_lane_change]")
         return self
@@ -247,6 +288,13 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario (defaults filled in), ready to be written as TOML."""
         return self.spec.model_dump(mode="json", exclude_none=True)
+
+
+def check_seed(seed: int | None, where: str = "--seed") -> int | None:
+    """``seed`` if it is None or a valid seed (0 ... ``MAX_SEED``); else a one-line error."""
+    if seed is not None and not 0 <= seed <= MAX_SEED:
+        raise LkbenchError(f"{where}: must be between 0 and {MAX_SEED} (got {seed})")
+    return seed
 
 
 def resolve_named_file(name_or_path: str, folder: Path, kind: str, known: list[str]) -> Path:

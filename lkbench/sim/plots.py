@@ -9,14 +9,16 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from lkbench.outputs import atomic_file
 from lkbench.scenario.gates import Gate
 from lkbench.scenario.road import Road, lane_polyline
 
 
 def plot_runs(runs: dict[str, pd.DataFrame], road: Road, title: str, path: Path,
               gates: Sequence[Gate] = (), left_out: Sequence[str] = ()) -> None:
-    """:func:`run_figure` written to ``path`` as PNG."""
-    run_figure(runs, road, title, gates, left_out).savefig(path, dpi=110)
+    """:func:`run_figure` written to ``path`` as PNG (atomically)."""
+    with atomic_file(path) as staging:
+        run_figure(runs, road, title, gates, left_out).savefig(staging, dpi=110)
 
 
 def run_figure(runs: dict[str, pd.DataFrame], road: Road, title: str,

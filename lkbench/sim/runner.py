@@ -6,7 +6,6 @@ controllers on one plant is ``DIR/<scenario>/<plant>/comparison.png``.
 
 from __future__ import annotations
 
-import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,9 +15,10 @@ from typing import Any
 import pandas as pd
 from matplotlib.figure import Figure
 
+from lkbench.outputs import atomic_file, folder_name, output_path, write_directory_atomically
 from lkbench.registry import display_name
 from lkbench.replay.trajectory import TRAJECTORY_FILE, Trajectory, TrajectoryRecorder
-from lkbench.results import json_safe, versions, write_directory_atomically, write_json, write_toml
+from lkbench.results import json_safe, versions, write_json, write_toml
 from lkbench.scenario.config import Scenario
 from lkbench.sim.loop import ProgressCallback, RunSetup, simulate
 from lkbench.sim.metrics import compute_metrics, settings_for
@@ -87,13 +87,19 @@ def run_one(
 
 def plant_folder(out_dir: Path, scenario: Scenario, plant: str) -> Path:
     """``out_dir/<scenario>/<plant>/``: where the runs of one scenario on one plant go."""
-    return out_dir / scenario.name / folder_name(plant)
+    return output_path(out_dir, scenario.name, folder_name(plant))
+
+
+def run_folder(out_dir: Path, scenario: Scenario, setup: RunSetup) -> Path:
+    """``out_dir/<scenario>/<plant>/<controller>/``: the folder of one run."""
+    return output_path(plant_folder(out_dir, scenario, setup.plant),
+                       folder_name(setup.controller))
 
 
 def write_run(result: RunResult, out_dir: Path) -> Path:
-    """Write ``out_dir/<scenario>/<plant>/<controller>/`` and return that path."""
-    target = (plant_folder(out_dir, result.scenario, result.setup.plant)
-              / folder_name(result.setup.controller))
+    """Write ``out_dir/<scenario>/<plant>/<controller>/`` and return that path; an
+    existing folder there is replaced only if lkbench wrote it (``lkbench.outputs``)."""
+    target = run_folder(out_dir, result.scenario, result.setup)
 
     def fill(folder: Path) -> None:
         write_toml(folder / "config.toml", result.resolved_config())
@@ -127,15 +133,11 @@ def comparison_figure(results: list[RunResult], failed: Sequence[str] = ()) -> F
 def write_comparison(results: list[RunResult], failed: Sequence[str], out_dir: Path) -> Path:
     """``comparison.png`` of several runs beside their run folders; returns its path."""
     first = results[0]
-    path = plant_folder(out_dir, first.scenario, first.setup.plant) / "comparison.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    comparison_figure(results, failed).savefig(path, dpi=110)
+    path = output_path(plant_folder(out_dir, first.scenario, first.setup.plant),
+                       "comparison.png")
+    with atomic_file(path) as staging:
+        comparison_figure(results, failed).savefig(staging, dpi=110)
     return path
-
-
-def folder_name(name: str) -> str:
-    """A controller name usable as a folder name (plugins are named ``module:attribute``)."""
-    return re.sub(r"[^A-Za-z0-9_.-]", "_", name)
 
 
 def metrics_table(results: list[RunResult]) -> pd.DataFrame:

@@ -25,7 +25,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from lkbench.control import hinf, plants
-from lkbench.registry import ControllerContext
+from lkbench.outputs import atomic_file
+from lkbench.registry import ControllerContext, check_option_tables
 from lkbench.scenario.config import Scenario
 from lkbench.vehicle.params import load_vehicle_params
 
@@ -35,6 +36,7 @@ _OUTPUTS = {"psi_e": 0, "y_cg": 1, "Y_e": 2, "beta_e": 3}
 
 def scenario_context(scenario: Scenario, name: str) -> ControllerContext:
     """The design inputs of controller ``name`` in ``scenario`` (as the closed loop uses them)."""
+    check_option_tables(scenario)
     spec = scenario.spec
     return ControllerContext(
         vehicle=load_vehicle_params(scenario.vehicle_file),
@@ -109,8 +111,8 @@ def write_bode_figure(context: ControllerContext, path: Path) -> Path:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend()
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    with atomic_file(path) as staging:
+        fig.savefig(staging, dpi=120)
     plt.close(fig)
     return path
 

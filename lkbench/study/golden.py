@@ -18,6 +18,9 @@ from typing import Any
 
 import pandas as pd
 
+from lkbench.errors import LkbenchError
+from lkbench.outputs import write_text
+
 IDENTITY_COLUMNS = ("controller", "perturbation", "noise", "level", "case", "maneuver", "model",
                     "metric")
 REL_TOL = 1e-5
@@ -52,13 +55,35 @@ def tables_to_json(tables: dict[str, pd.DataFrame]) -> dict[str, list[dict[str, 
 
 
 def write_golden(tables: dict[str, pd.DataFrame], path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(tables_to_json(tables), indent=1, ensure_ascii=False) + "\n",
-                    encoding="utf-8")
+    """The tables as a golden file (JSON), written atomically."""
+    write_text(path, json.dumps(tables_to_json(tables), indent=1, ensure_ascii=False) + "\n")
 
 
 def read_golden(path: Path) -> dict[str, list[dict[str, Any]]]:
-    return json.loads(path.read_text(encoding="utf-8"))
+    """A golden file: table name -> rows (column -> number, string or null); anything
+    else, an unreadable file or malformed JSON is a one-line error."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise LkbenchError(f"{path}: file not found (run lkbench reproduce "
+                           "--update-golden)") from None
+    except OSError as exc:
+        raise LkbenchError(f"{path}: cannot read file ({exc.strerror})") from None
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+        raise LkbenchError(f"{path}: not a golden metrics file "
+                           f"({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise LkbenchError(f"{path}: not a golden metrics file (expected an object of "
+                           f"tables, got {type(data).__name__})")
+    for table, rows in data.items():
+        if not isinstance(rows, list) or not all(isinstance(row, dict) for row in rows):
+            raise LkbenchError(f"{path}: {table}: expected a list of rows (objects)")
+        for i, row in enumerate(rows):
+            for column, value in row.items():
+                if not (value is None or isinstance(value, (str, int, float))):
+                    raise LkbenchError(f"{path}: {table}.{i}.{column}: expected a number, "
+                                       f"a string or null, got {type(value).__name__}")
+    return data
 
 
 def _key(row: dict[str, Any]) -> str:

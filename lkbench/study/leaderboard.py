@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from lkbench.outputs import atomic_file, output_path, write_text
 from lkbench.scenario.config import SCENARIO_DIR, scenario_names
 from lkbench.study.sweep import (
     ProgressCallback,
@@ -72,8 +73,9 @@ def markdown(table: pd.DataFrame) -> str:
 
 
 def write(table: pd.DataFrame, folder: Path) -> tuple[Path, Path]:
-    folder.mkdir(parents=True, exist_ok=True)
-    csv, md = folder / "leaderboard.csv", folder / "leaderboard.md"
-    table.to_csv(csv, index=False)
-    md.write_text(markdown(table), encoding="utf-8")
+    """``folder/leaderboard.csv`` and ``leaderboard.md``, each written atomically."""
+    csv, md = output_path(folder, "leaderboard.csv"), output_path(folder, "leaderboard.md")
+    with atomic_file(csv) as staging:
+        table.to_csv(staging, index=False)
+    write_text(md, markdown(table))
     return csv, md

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from lkbench.data import paper_dir
+from lkbench.outputs import write_text
 from lkbench.study.claims import FLOORS, RULES, ClaimResult, Outcome, Tables, evaluate_claims
 from lkbench.study.tables import (
     CONTROLLER_TITLES,
@@ -146,5 +147,4 @@ def write_results_doc(
                                 "the paper gives one realisation)."),
         claims_section(tables, notes, paper_tables()),
     ]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(parts) + "\n", encoding="utf-8")
+    write_text(path, "\n".join(parts) + "\n")

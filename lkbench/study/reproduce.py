@@ -9,12 +9,12 @@ Markdown report are then written under ``results/`` and ``docs/results.md``.
 from __future__ import annotations
 
 import math
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
+from lkbench.outputs import atomic_file, copy_file, output_path, write_text
 from lkbench.registry import default_plant, display_name
 from lkbench.results import versions
 from lkbench.scenario.config import scenario_from_dict
@@ -103,9 +103,9 @@ def build_tables(
 
 def write_tables(tables: dict[str, pd.DataFrame], folder: Path) -> None:
     """Every table as CSV; Tables 1-4 also as Markdown in the paper's layout."""
-    folder.mkdir(parents=True, exist_ok=True)
     for name, table in tables.items():
-        table.to_csv(folder / f"{name}.csv", index=False)
+        with atomic_file(output_path(folder, f"{name}.csv")) as staging:
+            table.to_csv(staging, index=False)
     markdown = {
         "table1": lambda t: markdown_tracking(t, "Table 1. Lane change (3.5 m) at 22 m/s."),
         "table2": lambda t: markdown_tracking(
@@ -117,7 +117,7 @@ def write_tables(tables: dict[str, pd.DataFrame], folder: Path) -> None:
     }
     for name, render in markdown.items():
         if name in tables:
-            (folder / f"{name}.md").write_text(render(tables[name]), encoding="utf-8")
+            write_text(output_path(folder, f"{name}.md"), render(tables[name]))
 
 
 def _table4_markdown(table: pd.DataFrame) -> str:
@@ -134,7 +134,6 @@ def _table4_markdown(table: pd.DataFrame) -> str:
 
 def write_figures(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path) -> list[Path]:
     """Figs. 7-10: every paper controller on the figure's case, one PNG per scenario."""
-    folder.mkdir(parents=True, exist_ok=True)
     written = []
     for stem, (sweep_name, point) in FIGURE_CASES.items():
         sweep = sweeps[sweep_name]
@@ -149,7 +148,7 @@ def write_figures(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path) -> li
         scenario = scenario_from_dict(runs[0].scenario_data, runs[0].source,
                                       Path(runs[0].base_dir))
         case = ", ".join(f"{k}={v:g}" for k, v in point.items()) or "nominal"
-        path = folder / f"{stem}.png"
+        path = output_path(folder, f"{stem}.png")
         plot_runs(frames, scenario.build_road(), f"{scenario_name}: {case}", path,
                   left_out=missing)
         written.append(path)
@@ -172,7 +171,6 @@ def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
     for name in ("heading_hinf", "proposed_hinf"):
         report = design.design_report(name, design.scenario_context(scenario, name))
         rows.append({"controller": name, **{k: report[k] for k in DESIGN_METRICS}})
-    figure.parent.mkdir(parents=True, exist_ok=True)
     design.write_bode_figure(design.scenario_context(scenario, "proposed_hinf"), figure)
     return pd.DataFrame(rows)
 
@@ -181,11 +179,10 @@ def jturn_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
     """The J-turn (paper Fig. 3) on every model; keeps ``jturn.json`` and Fig. 3."""
     from lkbench.maneuvers.jturn import run_study
 
-    scratch = cache_dir / "jturn"
+    scratch = output_path(cache_dir, "jturn")
     summary = run_study("jturn", scratch)
-    (results_dir / "jturn").mkdir(parents=True, exist_ok=True)
     for name in ("jturn.json", "fig3_jturn.png"):
-        shutil.copyfile(scratch / name, results_dir / "jturn" / name)
+        copy_file(scratch / name, output_path(results_dir, "jturn", name))
     rows = [{"case": case, "model": model, **{k: values[k] for k in JTURN_METRICS}}
             for case, result in summary["cases"].items()
             for model, values in result["models"].items()]
@@ -204,12 +201,10 @@ def maneuver_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
 
     rows = []
     for name in maneuver_names():
-        scratch = cache_dir / "maneuvers" / name
+        scratch = output_path(cache_dir, "maneuvers", name)
         summary = run_maneuver(name, scratch)
-        kept = results_dir / "maneuvers" / name
-        kept.mkdir(parents=True, exist_ok=True)
         for produced in (scratch / "summary.json", *sorted(scratch.glob("*.png"))):
-            shutil.copyfile(produced, kept / produced.name)
+            copy_file(produced, output_path(results_dir, "maneuvers", name, produced.name))
         rows += [{"maneuver": name, "model": model, "metric": metric,
                   "value": math.nan if value is None else float(value)}
                  for model, values in flat_metrics(summary).items()
@@ -239,17 +234,17 @@ def reproduce(
     tables = build_tables(sweeps, cache_dir, only)
     figures: list[Path] = []
     if set(only) == set(TABLES):
-        figures = write_figures(sweeps, cache_dir, results_dir / "figures")
+        figures = write_figures(sweeps, cache_dir, output_path(results_dir, "figures"))
     if "design" in only:
-        figures.append(results_dir / "figures" / "fig6_bode.png")
+        figures.append(output_path(results_dir, "figures", "fig6_bode.png"))
         tables["design"] = design_table(overrides, figures[-1])
     if "jturn" in only:
         tables["jturn"] = jturn_table(cache_dir, results_dir)
-        figures.append(results_dir / "jturn" / "fig3_jturn.png")
+        figures.append(output_path(results_dir, "jturn", "fig3_jturn.png"))
     if "maneuvers" in only:
         tables["maneuvers"] = maneuver_table(cache_dir, results_dir)
-        figures += sorted((results_dir / "maneuvers").glob("*/*.png"))
-    write_tables(tables, results_dir / "tables")
+        figures += sorted(output_path(results_dir, "maneuvers").glob("*/*.png"))
+    write_tables(tables, output_path(results_dir, "tables"))
     return Reproduction(tables, figures, len(wanted - cached), len(cached))
 
 

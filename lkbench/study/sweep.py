@@ -4,6 +4,9 @@ Records are appended by this process only, one line per finished run, flushed an
 fsync'ed, so an interrupted sweep keeps every run that finished; re-running the sweep
 skips the run ids already recorded. The aggregate table is rebuilt from the records
 in the sweep's own order, so it does not depend on completion order or interruptions.
+One sweep at a time writes an output folder (``lkbench.outputs.OutputLock``); its
+worker processes end with it (``lkbench.study.workers``). A line of ``runs.jsonl`` that
+is not a complete record is ignored and counted, and its run is done again.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ import json
 import os
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
@@ -22,9 +25,12 @@ from typing import Any
 
 import pandas as pd
 
+from lkbench.errors import WriteFailed
+from lkbench.outputs import OutputLock, atomic_file, make_folder, open_no_follow, output_path
 from lkbench.results import json_safe, versions
 from lkbench.sim.metrics import STEADY_METRICS, TRACKING_METRICS
 from lkbench.study.sweep_spec import Sweep, SweepRun
+from lkbench.study.workers import die_with_parent
 
 ProgressCallback = Callable[[int, int], None]
 Submitter = Callable[[list[SweepRun], int], Iterator[dict[str, Any]]]
@@ -72,50 +78,83 @@ class SweepOutcome:
     ran: int
     failed: int
     folder: Path
+    ignored: int = 0
+    """Lines of ``runs.jsonl`` that were not complete records (their runs were redone)."""
+
+
+RECORD_FIELDS: dict[str, type | tuple[type, ...]] = {
+    "run_id": str, "status": str, "error": str, "metrics": dict, "plant": (str, type(None))}
+"""What a usable record has (``aggregate_table`` reads these)."""
+
+
+def is_record(value: Any) -> bool:
+    """Whether a decoded line of ``runs.jsonl`` is a record this version can use."""
+    return (isinstance(value, Mapping)
+            and all(isinstance(value.get(k, ...), t) for k, t in RECORD_FIELDS.items())
+            and value["status"] in ("ok", "failed"))
+
+
+def load_records(path: Path) -> tuple[dict[str, dict[str, Any]], int]:
+    """(run_id -> record, number of lines ignored): a line that is not a record (torn by a
+    kill mid-write, edited, of another program) is ignored; the last record of a run wins."""
+    records: dict[str, dict[str, Any]] = {}
+    ignored = 0
+    try:
+        with open_no_follow(path, "rb") as file:
+            lines = file.read().splitlines()
+    except FileNotFoundError:
+        return records, 0
+    for line in lines:
+        try:
+            record = json.loads(line)
+        except ValueError:  # also UnicodeDecodeError
+            record = None
+        if is_record(record):
+            records[record["run_id"]] = record
+        elif line.strip():
+            ignored += 1
+    return records, ignored
 
 
 def read_records(path: Path) -> dict[str, dict[str, Any]]:
-    """run_id -> record; a torn last line (the process was killed mid-write) is ignored."""
-    records: dict[str, dict[str, Any]] = {}
-    if not path.exists():
-        return records
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            record = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        records[record["run_id"]] = record
-    return records
+    """run_id -> record of ``runs.jsonl`` (see :func:`load_records`)."""
+    return load_records(path)[0]
 
 
 class RecordWriter:
-    """Appends records as whole lines, each flushed to disk before the next one."""
+    """Appends records as whole lines, each flushed to disk before the next one.
+
+    A link at ``path`` is refused, not followed (``open_no_follow``).
+    """
 
     def __init__(self, path: Path) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._repair(path)
-        self._file = path.open("a", encoding="utf-8")
+        make_folder(path.parent)
+        self.path = path
+        self._file = open_no_follow(path, "ab+")
+        self._repair()
 
-    @staticmethod
-    def _repair(path: Path) -> None:
+    def _repair(self) -> None:
         """Drop a torn last line so that the next record starts on a line of its own."""
-        if not path.exists():
-            return
-        data = path.read_bytes()
+        self._file.seek(0)
+        data = self._file.read()
         if data and not data.endswith(b"\n"):
-            path.write_bytes(data[: data.rfind(b"\n") + 1])
+            self._file.truncate(data.rfind(b"\n") + 1)
 
     def write(self, record: dict[str, Any]) -> None:
-        self._file.write(json.dumps(record, sort_keys=True) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        try:
+            self._file.write((json.dumps(record, sort_keys=True) + "\n").encode())
+            self._file.flush()
+            os.fsync(self._file.fileno())
+        except OSError as exc:
+            raise WriteFailed(f"{self.path}: cannot write ({exc.strerror})") from None
 
     def close(self) -> None:
         self._file.close()
 
 
 def sweep_folder(sweep: Sweep, out_dir: Path) -> Path:
-    return out_dir / "sweeps" / sweep.name
+    """``out_dir/sweeps/<name>/``."""
+    return output_path(out_dir, "sweeps", sweep.name)
 
 
 def run_sweep(
@@ -140,10 +179,23 @@ def run_sweeps(
 
     ``submit`` maps the runs to an iterator of records as they finish; the default is
     a local process pool of ``workers`` processes (``workers`` = 1 runs in-process).
+    ``out_dir`` is locked for the whole call: another sweep there is refused.
     """
+    with OutputLock(out_dir):
+        return _run_sweeps(sweeps, out_dir, workers, progress, submit)
+
+
+def _run_sweeps(
+    sweeps: list[Sweep],
+    out_dir: Path,
+    workers: int,
+    progress: ProgressCallback | None,
+    submit: Submitter | None,
+) -> list[SweepOutcome]:
     folders = [sweep_folder(sweep, out_dir) for sweep in sweeps]
-    done = [_usable_records(sweep, folder, out_dir) for sweep, folder in zip(sweeps, folders,
-                                                                              strict=True)]
+    loaded = [_usable_records(sweep, folder, out_dir) for sweep, folder in zip(sweeps, folders,
+                                                                                strict=True)]
+    done = [records for records, _ in loaded]
     known = {run_id: record for records in done for run_id, record in records.items()}
     todo: dict[str, SweepRun] = {}
     copies: list[list[dict[str, Any]]] = [[] for _ in sweeps]
@@ -159,7 +211,7 @@ def run_sweeps(
                 if run.run_id not in todo or saved is not None:
                     todo[run.run_id] = replace(
                         run, timeseries_file=str(saved) if saved is not None else None)
-    writers = [RecordWriter(folder / RECORDS_FILE) for folder in folders]
+    writers = [RecordWriter(output_path(folder, RECORDS_FILE)) for folder in folders]
     needs = [{run.run_id for run in sweep.runs} for sweep in sweeps]
     failed = [0] * len(sweeps)
     total = len(known) + len(todo)
@@ -183,33 +235,36 @@ def run_sweeps(
         for writer in writers:
             writer.close()
     outcomes = []
-    for sweep, folder, records, n_failed in zip(sweeps, folders, done, failed, strict=True):
+    for sweep, folder, records, n_failed, (_, ignored) in zip(
+            sweeps, folders, done, failed, loaded, strict=True):
         write_aggregate(sweep, records, folder)
         ran = sum(run.run_id in todo for run in sweep.runs)
         outcomes.append(SweepOutcome(len(sweep.runs), len(sweep.runs) - ran, ran, n_failed,
-                                     folder))
+                                     folder, ignored))
     return outcomes
 
 
 def timeseries_path(out_dir: Path, run_id: str) -> Path:
     """Time series are stored once per run id, shared by every sweep that has the run."""
-    return out_dir / "timeseries" / f"{run_id}.parquet"
+    return output_path(out_dir, "timeseries", f"{run_id}.parquet")
 
 
-def _usable_records(sweep: Sweep, folder: Path, out_dir: Path) -> dict[str, dict[str, Any]]:
-    """Recorded runs, less those whose time series this sweep needs but cannot find."""
-    records = read_records(folder / RECORDS_FILE)
+def _usable_records(
+    sweep: Sweep, folder: Path, out_dir: Path
+) -> tuple[dict[str, dict[str, Any]], int]:
+    """Recorded runs, less those whose time series this sweep needs but cannot find; and
+    the number of lines ignored (:func:`load_records`)."""
+    records, ignored = load_records(output_path(folder, RECORDS_FILE))
     if not sweep.spec.save_timeseries:
-        return records
+        return records, ignored
     return {run_id: record for run_id, record in records.items()
-            if record["status"] != "ok" or timeseries_path(out_dir, run_id).exists()}
+            if record["status"] != "ok" or timeseries_path(out_dir, run_id).exists()}, ignored
 
 
 def save_parquet_atomically(frame: pd.DataFrame, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    staging = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    frame.to_parquet(staging, index=False)
-    os.replace(staging, path)
+    """``frame`` as a parquet file at ``path``, written atomically (``atomic_file``)."""
+    with atomic_file(path) as staging:
+        frame.to_parquet(staging, index=False)
 
 
 def run_local(runs: list[SweepRun], workers: int) -> Iterator[dict[str, Any]]:
@@ -226,7 +281,8 @@ def run_local(runs: list[SweepRun], workers: int) -> Iterator[dict[str, Any]]:
     queue = deque(runs)
     attempts: Counter[str] = Counter()
     while queue:
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                                   initializer=die_with_parent, initargs=(os.getpid(),))
         in_flight: dict[Future[dict[str, Any]], SweepRun] = {}
         try:
             broken = False
@@ -293,9 +349,7 @@ def aggregate_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.Data
 def write_aggregate(sweep: Sweep, records: dict[str, dict[str, Any]], folder: Path) -> None:
     """``aggregate.csv`` and ``aggregate.parquet``, each replaced atomically."""
     table = aggregate_table(sweep, records)
-    folder.mkdir(parents=True, exist_ok=True)
-    staging = folder / ".aggregate.csv.tmp"
-    table.to_csv(staging, index=False)
-    os.replace(staging, folder / "aggregate.csv")
-    save_parquet_atomically(table, folder / "aggregate.parquet")
+    with atomic_file(output_path(folder, "aggregate.csv")) as staging:
+        table.to_csv(staging, index=False)
+    save_parquet_atomically(table, output_path(folder, "aggregate.parquet"))
 

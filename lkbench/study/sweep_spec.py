@@ -17,25 +17,34 @@ A sweep file (TOML, ``scenarios/sweeps/``)::
 
 Keys may be quoted dotted keys or nested tables; both mean the same scenario key (see
 ``scenario_keys``). Every point is validated like a scenario file before anything runs.
+A sweep has at most ``MAX_RUNS`` runs (docs/limits.md), counted before it is expanded;
+a seed, a controller or a grid value listed twice, two points that make the same run,
+and ``seed`` or ``controller`` as a grid or ``set`` key (``seeds`` and ``controllers``
+are the sweep's own keys) are errors.
 """
 
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from lkbench.errors import ConfigError, LkbenchError
+from lkbench.outputs import Name
+from lkbench.registry import check_option_tables
 from lkbench.scenario.config import (
     SCENARIO_DIR,
     KeyPath,
     Scenario,
+    Seed,
     assign,
     dotted,
     leaves,
@@ -47,20 +56,33 @@ from lkbench.scenario.config import (
 from lkbench.validation import StrictModel, read_toml, tomllib, validate
 
 SWEEP_DIR = SCENARIO_DIR / "sweeps"
+MAX_RUNS = 100_000
+"""Most runs in one sweep: points x controllers x seeds (docs/limits.md)."""
+OWN_KEYS = {"seed": "seeds", "controller": "controllers"}
+"""Scenario keys that a sweep sets through keys of its own (the run's seed, controller)."""
 
 
 class SweepSpec(StrictModel):
     """Schema of a sweep file (values of ``set`` and ``grid`` are checked per point)."""
 
-    name: str = Field(min_length=1)
+    name: Name
+    """Names the sweep's output folder ``sweeps/<name>/``."""
     description: str = ""
     scenario: str = Field(min_length=1)
     plant: str | None = None
     controllers: list[str] | None = Field(default=None, min_length=1)
     save_timeseries: bool = False
-    seeds: list[Annotated[int, Field(ge=0)]] = Field(default_factory=lambda: [0], min_length=1)
+    seeds: list[Seed] = Field(default_factory=lambda: [0], min_length=1)
     set: dict[str, Any] = Field(default_factory=dict)
-    grid: list[dict[str, Any]] = Field(default_factory=lambda: [dict[str, Any]()])
+    grid: list[dict[str, Any]] = Field(default_factory=lambda: [dict[str, Any]()], min_length=1)
+
+    @field_validator("controllers", "seeds")
+    @classmethod
+    def _once_each(cls, values: list[Any] | None) -> list[Any] | None:
+        twice = _listed_twice(values or [])
+        if twice is not None:
+            raise ValueError(f"{twice!r} is listed twice")
+        return values
 
 
 @dataclass(frozen=True)
@@ -116,6 +138,7 @@ def scenario_keys(table: dict[str, Any]) -> dict[str, Any]:
     return flat
 
 
+@functools.lru_cache(maxsize=1024)
 def _key_path(key: str) -> KeyPath:
     """The key path of a TOML key spelling (inverse of ``dotted``); else the key itself."""
     try:
@@ -124,22 +147,48 @@ def _key_path(key: str) -> KeyPath:
         return (key,)
 
 
-def grid_points(grid: list[dict[str, Any]], source: str) -> list[dict[str, Any]]:
+def _check_own_keys(keys: list[str], where: str, source: str) -> None:
+    for key in keys:
+        if key in OWN_KEYS:
+            raise ConfigError(source, f"{where}.{key}", f"set the run's {key} with the sweep's "
+                              f"own key {OWN_KEYS[key]} = [...]")
+
+
+def _listed_twice(values: list[Any]) -> Any:
+    """The first value that occurs again in ``values`` (compared as JSON), else None."""
+    seen: set[str] = set()
+    for value in values:
+        key = json.dumps(value, sort_keys=True, default=str)
+        if key in seen:
+            return value
+        seen.add(key)
+    return None
+
+
+def grid_points(grid: list[dict[str, Any]], source: str, runs_per_point: int = 1
+                ) -> list[dict[str, Any]]:
     """The union over grid tables of the Cartesian product of each table's value lists.
 
-    A point maps the TOML spelling of each key (``dotted``) to its value.
+    A point maps the TOML spelling of each key (``dotted``) to its value. The number of
+    runs (points x ``runs_per_point``) is checked against ``MAX_RUNS`` before any point
+    is made; a value listed twice in one list is an error.
     """
-    points: list[dict[str, Any]] = []
-    for i, table in enumerate(grid):
-        flat = scenario_keys(table)
+    tables = [scenario_keys(table) for table in grid]
+    for i, flat in enumerate(tables):
+        _check_own_keys(list(flat), f"grid.{i}", source)
         for key, values in flat.items():
             if not isinstance(values, list) or not values:
                 raise ConfigError(source, f"grid.{i}.{key}", "must be a non-empty list of values")
-        for combo in itertools.product(*flat.values()):
-            point = dict(zip(flat, combo, strict=True))
-            if point not in points:
-                points.append(point)
-    return points
+            twice = _listed_twice(values)
+            if twice is not None:
+                raise ConfigError(source, f"grid.{i}.{key}", f"{twice!r} is listed twice")
+    count = sum(math.prod(len(values) for values in flat.values()) for flat in tables)
+    if count * runs_per_point > MAX_RUNS:
+        raise ConfigError(source, "grid", f"{count} points x {runs_per_point} controllers and "
+                          f"seeds make {count * runs_per_point} runs; at most {MAX_RUNS:,} "
+                          "in one sweep (split it into several sweeps)")
+    return [dict(zip(flat, combo, strict=True))
+            for flat in tables for combo in itertools.product(*flat.values())]
 
 
 def run_id(scenario: Scenario, controller: str, plant: str | None, seed: int) -> str:
@@ -183,27 +232,40 @@ def expand_sweep(
         scenario_path = _scenario_path(spec.scenario, source)
     base = read_toml(scenario_path)
     fixed = scenario_keys(spec.set)
+    _check_own_keys(list(fixed), "set", source)
     for text in overrides or []:
         path, value = parse_override(text)
+        _check_own_keys([dotted(path)], "--set", "--set")
         fixed[dotted(path)] = value
-    points = grid_points(spec.grid, source)
     controllers = spec.controllers or default_controllers
+    points = grid_points(spec.grid, source, len(controllers) * len(spec.seeds))
     runs: list[SweepRun] = []
+    made: dict[str, int] = {}
     for index, point in enumerate(points):
         data = copy.deepcopy(base)
         for key, value in {**fixed, **point}.items():
             assign(data, _key_path(key), value, source)
         scenario = _validate_point(data, str(scenario_path), scenario_path.parent, source,
                                    fixed, point)
+        check_option_tables(scenario)
         for controller in controllers:
             for seed in spec.seeds:
+                identity = run_id(scenario, controller, spec.plant, seed)
+                if identity in made:
+                    raise ConfigError(source, "grid", f"points {made[identity]} "
+                                      f"({_shown(points[made[identity]])}) and {index} "
+                                      f"({_shown(point)}) make the same runs; list each once")
+                made[identity] = index
                 runs.append(SweepRun(
-                    run_id=run_id(scenario, controller, spec.plant, seed),
-                    point_index=index, point=point, controller=controller, plant=spec.plant,
-                    seed=seed, scenario_data=data, source=str(scenario_path),
+                    run_id=identity, point_index=index, point=point, controller=controller,
+                    plant=spec.plant, seed=seed, scenario_data=data, source=str(scenario_path),
                     base_dir=str(scenario_path.parent),
                 ))  # fmt: skip
     return Sweep(spec, source, points, runs)
+
+
+def _shown(point: dict[str, Any]) -> str:
+    return ", ".join(f"{key} = {value!r}" for key, value in point.items()) or "the base scenario"
 
 
 def _scenario_path(name: str, source: str) -> Path:
