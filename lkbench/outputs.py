@@ -52,11 +52,12 @@ _MAX_COMPONENT_BYTES = 255
 
 def check_name(name: str) -> str:
     """Return ``name`` if it can name an output folder; else raise ValueError saying why."""
-    if len(name) > MAX_NAME_LENGTH:
-        raise ValueError(f"must be at most {MAX_NAME_LENGTH} characters (got {len(name)})")
     if not _NAME.fullmatch(name):
         raise ValueError("must be letters, digits, '_', '-' or '.', starting with a letter "
-                         f"or digit (it names the output folder; got {name!r})")
+                         "or digit (it names an output folder)")
+    if len(name) > MAX_NAME_LENGTH:
+        raise ValueError(f"must be at most {MAX_NAME_LENGTH} characters (it names an output "
+                         f"folder; {len(name)} given)")
     return name
 
 
@@ -125,9 +126,13 @@ def output_path(root: Path, *parts: str) -> Path:
             raise LkbenchError(f"{root}: {part!r} cannot be a file or folder name")
         path = path / part
         if path.is_symlink():
-            raise LkbenchError(f"{path}: is a symbolic link; lkbench does not write through "
-                               "links inside its output folder (remove it)")
+            raise _link_error(path)
     return path
+
+
+def _link_error(path: Path) -> LkbenchError:
+    return LkbenchError(f"{path}: is a symbolic link; lkbench does not write through links "
+                        "inside its output folder (remove it)")
 
 
 def make_folder(folder: Path) -> None:
@@ -254,8 +259,7 @@ def open_no_follow(path: Path, mode: str) -> IO[bytes]:
         fd = os.open(path, flags | os.O_NOFOLLOW, 0o666)
     except OSError as exc:
         if exc.errno == errno.ELOOP:
-            raise LkbenchError(f"{path}: is a symbolic link; lkbench does not follow links "
-                               "for its own files (remove it)") from None
+            raise _link_error(path) from None
         if isinstance(exc, FileNotFoundError):
             raise
         raise WriteFailed(f"{path}: cannot open ({exc.strerror})") from None

@@ -36,6 +36,8 @@ ProgressCallback = Callable[[int, int], None]
 Submitter = Callable[[list[SweepRun], int], Iterator[dict[str, Any]]]
 """Maps runs and a worker count to an iterator of their records, as they finish."""
 RECORDS_FILE = "runs.jsonl"
+OUTPUT_FILES = (RECORDS_FILE, "aggregate.csv", "aggregate.parquet")
+"""What a sweep writes into its folder."""
 METRIC_ORDER = (*TRACKING_METRICS, *STEADY_METRICS)
 MAX_ATTEMPTS = 3
 """A run whose worker process dies is tried this many times in all."""
@@ -193,6 +195,9 @@ def _run_sweeps(
     submit: Submitter | None,
 ) -> list[SweepOutcome]:
     folders = [sweep_folder(sweep, out_dir) for sweep in sweeps]
+    for folder in folders:  # a link where an output goes is an error now, not after the runs
+        for name in OUTPUT_FILES:
+            output_path(folder, name)
     loaded = [_usable_records(sweep, folder, out_dir) for sweep, folder in zip(sweeps, folders,
                                                                                 strict=True)]
     done = [records for records, _ in loaded]
@@ -349,7 +354,8 @@ def aggregate_table(sweep: Sweep, records: dict[str, dict[str, Any]]) -> pd.Data
 def write_aggregate(sweep: Sweep, records: dict[str, dict[str, Any]], folder: Path) -> None:
     """``aggregate.csv`` and ``aggregate.parquet``, each replaced atomically."""
     table = aggregate_table(sweep, records)
-    with atomic_file(output_path(folder, "aggregate.csv")) as staging:
+    csv, parquet = (output_path(folder, name) for name in OUTPUT_FILES[1:])
+    with atomic_file(csv) as staging:
         table.to_csv(staging, index=False)
-    save_parquet_atomically(table, output_path(folder, "aggregate.parquet"))
+    save_parquet_atomically(table, parquet)
 
