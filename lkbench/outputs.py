@@ -252,7 +252,8 @@ def _fresh_folder(target: Path, kind: str) -> Path:
 def open_no_follow(path: Path, mode: str) -> IO[bytes]:
     """Open lkbench's own file ``path`` ("rb" or "ab+"), refusing a symbolic link there.
 
-    A missing file is created by "ab+" (mode 0o666 less the umask).
+    A missing file is created by "ab+" (mode 0o666 less the umask); "ab+" is unbuffered,
+    so that every write reaches the file (or fails) at once.
     """
     flags = {"rb": os.O_RDONLY, "ab+": os.O_RDWR | os.O_APPEND | os.O_CREAT}[mode]
     try:
@@ -263,7 +264,7 @@ def open_no_follow(path: Path, mode: str) -> IO[bytes]:
         if isinstance(exc, FileNotFoundError):
             raise
         raise WriteFailed(f"{path}: cannot open ({exc.strerror})") from None
-    return os.fdopen(fd, mode)
+    return os.fdopen(fd, mode, buffering=0 if "+" in mode else -1)
 
 
 class OutputLock:

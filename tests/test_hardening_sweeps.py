@@ -120,6 +120,31 @@ def _pid_alive(pid: int) -> bool:
         return False
 
 
+def test_a_full_disk_stops_a_sweep_in_one_line_and_the_next_one_resumes(cli, tmp_path):
+    """A file-size limit (``ulimit -f``) of 1500 bytes: the third record cannot be written
+    in full. The sweep stops with exit 1 and one line; the next sweep keeps the records
+    that were written whole and runs the rest."""
+    path = _sweep(tmp_path, SWEEP.replace("seeds = [0, 1]", "seeds = [0, 1, 2, 3, 4, 5]"))
+    out = tmp_path / "out"
+    script = ("import resource, sys\n"
+              "from lkbench.cli import main\n"
+              "resource.setrlimit(resource.RLIMIT_FSIZE, (1500, resource.getrlimit("
+              "resource.RLIMIT_FSIZE)[1]))\n"
+              f"sys.argv = ['lkbench', 'sweep', {str(path)!r}, '--workers', '1', '--out', "
+              f"{str(out)!r}]\n"
+              "main()\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    records = out / "sweeps" / "hardening" / RECORDS_FILE
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.strip() == f"error: {records}: cannot write (File too large)"
+    kept = len(read_records(records))
+    assert 0 < kept < 6
+    result = cli("sweep", str(path), "--out", str(out))
+    assert result.code == 0 and result.err == ""
+    assert f"6 runs: {kept} already done, {6 - kept} run now, 0 failed" in result.out
+
+
 # --- lkbench's own files are not followed through links ----------------------------------
 
 

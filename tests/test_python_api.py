@@ -41,7 +41,7 @@ def test_run_matches_the_cli(cli, tmp_path):
 def test_bad_input_raises_one_line_errors():
     with pytest.raises(LkbenchError, match="unknown controller 'nope'"):
         lkbench.run("lane_change", controller="nope", plant="single_track")
-    with pytest.raises(LkbenchError, match="noise.yaw_deg"):
+    with pytest.raises(LkbenchError, match=r"noise\.yaw_deg"):
         lkbench.load_scenario("lane_change", {"noise.yaw_deg": "loud"})
 
 

@@ -97,15 +97,19 @@ def is_record(value: Any) -> bool:
 
 
 def load_records(path: Path) -> tuple[dict[str, dict[str, Any]], int]:
-    """(run_id -> record, number of lines ignored): a line that is not a record (torn by a
-    kill mid-write, edited, of another program) is ignored; the last record of a run wins."""
+    """(run_id -> record, number of lines ignored): a line that is not a record (edited, of
+    another program) is ignored and counted; a torn last line (a kill mid-write) is ignored
+    without counting; the last record of a run wins."""
     records: dict[str, dict[str, Any]] = {}
     ignored = 0
     try:
         with open_no_follow(path, "rb") as file:
-            lines = file.read().splitlines()
+            data = file.read()
     except FileNotFoundError:
         return records, 0
+    lines = data.splitlines()
+    if lines and not data.endswith(b"\n"):
+        lines.pop()
     for line in lines:
         try:
             record = json.loads(line)
@@ -143,9 +147,10 @@ class RecordWriter:
             self._file.truncate(data.rfind(b"\n") + 1)
 
     def write(self, record: dict[str, Any]) -> None:
+        data = memoryview((json.dumps(record, sort_keys=True) + "\n").encode())
         try:
-            self._file.write((json.dumps(record, sort_keys=True) + "\n").encode())
-            self._file.flush()
+            while data:
+                data = data[self._file.write(data) or 0:]
             os.fsync(self._file.fileno())
         except OSError as exc:
             raise WriteFailed(f"{self.path}: cannot write ({exc.strerror})") from None
