@@ -45,6 +45,7 @@ from lkbench.scenario.config import SCENARIO_DIR, check_seed, load_scenario, sce
 from lkbench.sim.loop import ProgressCallback, resolve_setup
 from lkbench.sim.runner import (
     RunResult,
+    comparison_path,
     metrics_table,
     run_folder,
     run_one,
@@ -176,6 +177,8 @@ def run(
     for setup in setups:  # fail on an unknown name or an occupied folder before any run
         _check_names(setup.plant, setup.controller)
         check_replaceable(run_folder(out, loaded, setup))
+        if len(setups) > 1:
+            comparison_path(out, loaded, setup.plant)
     progress = LazyProgress()
     results: list[RunResult] = []
     failures: dict[str, RunFailed] = {}

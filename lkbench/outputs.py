@@ -201,7 +201,14 @@ def is_replaceable(folder: Path) -> bool:
 
 
 def check_replaceable(target: Path) -> None:
-    """A one-line error if ``target`` exists and is not a folder lkbench may replace."""
+    """A one-line error if ``target`` exists and is not a folder lkbench may replace, or
+    if a file stands where one of its parent folders would be."""
+    ancestor = target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise LkbenchError(f"{ancestor}: is a file where lkbench needs a folder; move it away "
+                           "or choose another --out")
     if (target.exists() or target.is_symlink()) and not is_replaceable(target):
         raise LkbenchError(f"{target}: exists and was not written by lkbench (no {MARKER} "
                            "file in it); not replaced: move it away or choose another --out")
@@ -290,7 +297,7 @@ class OutputLock:
             file.close()
             raise LkbenchError(f"{self.path.parent}: another lkbench sweep (process {holder}) "
                                "is writing this output folder; wait for it to finish or "
-                               "choose another --out") from None
+                               "choose another output folder") from None
         file.truncate(0)
         file.write(f"{os.getpid()}\n".encode())
         file.flush()

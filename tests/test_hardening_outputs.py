@@ -121,6 +121,17 @@ def test_a_folder_lkbench_wrote_is_replaced_by_the_next_run(cli, tmp_path):
     assert not [p for p in folder.parent.iterdir() if p.name.startswith(".")]
 
 
+def test_a_file_where_a_folder_goes_is_one_line_before_the_run(cli, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "lane_change").write_text("a note")
+    result = cli("run", "lane_change", *RUN, *SHORT, "--out", str(out))
+    assert result.code == 2
+    assert result.err.strip() == (f"error: {out / 'lane_change'}: is a file where lkbench "
+                                  "needs a folder; move it away or choose another --out")
+    assert (out / "lane_change").read_text() == "a note"
+
+
 def test_a_link_inside_out_is_not_followed(cli, tmp_path):
     out, elsewhere = tmp_path / "out", tmp_path / "elsewhere"
     out.mkdir()

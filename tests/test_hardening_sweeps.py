@@ -41,7 +41,7 @@ def _refused(result, out: Path) -> None:
     assert len(lines) == 1 and "Traceback" not in result.err
     assert lines[0].startswith(f"error: {out}: another lkbench sweep (process ")
     assert lines[0].endswith("is writing this output folder; wait for it to finish or choose "
-                             "another --out")
+                             "another output folder")
 
 
 def test_a_second_sweep_on_the_same_output_is_refused(cli, tmp_path):

@@ -130,11 +130,15 @@ def comparison_figure(results: list[RunResult], failed: Sequence[str] = ()) -> F
                       [display_name(name) for name in failed])
 
 
+def comparison_path(out_dir: Path, scenario: Scenario, plant: str) -> Path:
+    """``out_dir/<scenario>/<plant>/comparison.png``."""
+    return output_path(plant_folder(out_dir, scenario, plant), "comparison.png")
+
+
 def write_comparison(results: list[RunResult], failed: Sequence[str], out_dir: Path) -> Path:
     """``comparison.png`` of several runs beside their run folders; returns its path."""
     first = results[0]
-    path = output_path(plant_folder(out_dir, first.scenario, first.setup.plant),
-                       "comparison.png")
+    path = comparison_path(out_dir, first.scenario, first.setup.plant)
     with atomic_file(path) as staging:
         comparison_figure(results, failed).savefig(staging, dpi=110)
     return path
