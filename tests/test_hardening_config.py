@@ -129,8 +129,8 @@ def test_a_million_points_are_refused_at_once(cli, tmp_path):
     start = time.perf_counter()
     result = cli("sweep", str(path), "--out", str(out))
     assert time.perf_counter() - start < 5.0  # counted, not expanded
-    assert_clean_failure(result, f"{path}: grid: 1000000 points x 2 controllers and seeds make "
-                         f"2000000 runs; at most {MAX_RUNS:,} in one sweep", out)
+    assert_clean_failure(result, f"{path}: grid: 1000000 points x 2 runs each (controllers x "
+                         f"seeds) make 2000000 runs; at most {MAX_RUNS:,} in one sweep", out)
 
 
 def test_twenty_thousand_points_expand_in_linear_time(tmp_path):

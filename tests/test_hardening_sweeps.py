@@ -145,6 +145,30 @@ def test_a_full_disk_stops_a_sweep_in_one_line_and_the_next_one_resumes(cli, tmp
     assert f"6 runs: {kept} already done, {6 - kept} run now, 0 failed" in result.out
 
 
+def test_a_time_series_the_disk_refuses_stops_the_sweep_instead_of_failing_the_run(
+        cli, tmp_path):
+    """The run itself is fine: recording it as failed would keep it failed on resume."""
+    path = _sweep(tmp_path, "save_timeseries = true\n" + SWEEP)
+    out = tmp_path / "out"
+    script = ("import resource, sys\n"
+              "from lkbench.cli import main\n"
+              "resource.setrlimit(resource.RLIMIT_FSIZE, (1500, resource.getrlimit("
+              "resource.RLIMIT_FSIZE)[1]))\n"
+              f"sys.argv = ['lkbench', 'sweep', {str(path)!r}, '--workers', '2', '--out', "
+              f"{str(out)!r}]\n"
+              "main()\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 1, done.stderr
+    line = done.stderr.strip()
+    assert line.startswith(f"error: {out / 'timeseries'}/") and ".parquet: cannot write (" in line
+    assert line.endswith("File too large)") and len(done.stderr.strip().splitlines()) == 1
+    assert read_records(out / "sweeps" / "hardening" / RECORDS_FILE) == {}
+    assert [p.name for p in (out / "timeseries").iterdir()] == []  # no temporary file
+    result = cli("sweep", str(path), "--out", str(out))
+    assert "2 runs: 0 already done, 2 run now, 0 failed" in result.out, result.err
+
+
 # --- lkbench's own files are not followed through links ----------------------------------
 
 

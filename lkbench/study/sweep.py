@@ -44,7 +44,12 @@ MAX_ATTEMPTS = 3
 
 
 def execute_run(run: SweepRun) -> dict[str, Any]:
-    """Run one sweep point in this process and return its record (never raises)."""
+    """Run one sweep point in this process and return its record.
+
+    A run that fails is a record with its reason; only a time series that the system
+    refuses to store (``WriteFailed``: a full disk) raises, so that the sweep stops and a
+    later resume runs it again instead of keeping it as failed.
+    """
     from lkbench.scenario.config import scenario_from_dict
     from lkbench.sim.loop import resolve_setup
     from lkbench.sim.runner import run_one
@@ -55,13 +60,14 @@ def execute_run(run: SweepRun) -> dict[str, Any]:
         scenario = scenario_from_dict(run.scenario_data, run.source, Path(run.base_dir))
         setup = resolve_setup(scenario, run.controller, run.plant, run.seed)
         result = run_one(scenario, setup)
-        if run.timeseries_file is not None:
-            save_parquet_atomically(result.timeseries, Path(run.timeseries_file))
         record.update(plant=setup.plant, status="ok", error="",
                       metrics=json_safe(result.metrics))
     except Exception as exc:  # a failed run is a result of the sweep, not a crash of it
         record.update(plant=run.plant, status="failed", error=f"{type(exc).__name__}: {exc}",
                       metrics={})
+    else:
+        if run.timeseries_file is not None:
+            save_parquet_atomically(result.timeseries, Path(run.timeseries_file))
     record.update(wall_time_s=round(time.perf_counter() - start, 4), versions=versions())
     return record
 

@@ -184,9 +184,9 @@ def grid_points(grid: list[dict[str, Any]], source: str, runs_per_point: int = 1
                 raise ConfigError(source, f"grid.{i}.{key}", f"{twice!r} is listed twice")
     count = sum(math.prod(len(values) for values in flat.values()) for flat in tables)
     if count * runs_per_point > MAX_RUNS:
-        raise ConfigError(source, "grid", f"{count} points x {runs_per_point} controllers and "
-                          f"seeds make {count * runs_per_point} runs; at most {MAX_RUNS:,} "
-                          "in one sweep (split it into several sweeps)")
+        raise ConfigError(source, "grid", f"{count} points x {runs_per_point} runs each "
+                          f"(controllers x seeds) make {count * runs_per_point} runs; at most "
+                          f"{MAX_RUNS:,} in one sweep (split it into several sweeps)")
     return [dict(zip(flat, combo, strict=True))
             for flat in tables for combo in itertools.product(*flat.values())]
 
