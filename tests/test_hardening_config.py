@@ -171,7 +171,7 @@ BOUNDS = [
      "noise.yaw_deg: Input should be less than or equal to 180"),
     ("lane offset 1e300", "max_lane_offset_m=1e300",
      "max_lane_offset_m: Input should be less than or equal to 100"),
-    ("lane step 1e300", "lane_step.offset_m=1e300",
+    ("lane step 1e300", "lane_step={ time_s = 1.0, offset_m = 1e300 }",
      "lane_step.offset_m: Input should be less than or equal to 100"),
     ("start far away", "road.start_x_m=1e300",
      "road.start_x_m: Input should be less than or equal to 10000"),
