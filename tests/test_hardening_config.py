@@ -171,7 +171,7 @@ BOUNDS = [
      "noise.yaw_deg: Input should be less than or equal to 180"),
     ("lane offset 1e300", "max_lane_offset_m=1e300",
      "max_lane_offset_m: Input should be less than or equal to 100"),
-    ("lane step 1e300", "lane_step={ time_s = 1.0, offset_m = 1e300 }",
+    ("lane step 1e300", "lane_step.offset_m=1e300",
      "lane_step.offset_m: Input should be less than or equal to 100"),
     ("start far away", "road.start_x_m=1e300",
      "road.start_x_m: Input should be less than or equal to 10000"),
@@ -197,7 +197,9 @@ BOUNDS = [
                          ids=[c[0] for c in BOUNDS])
 def test_a_number_out_of_its_bound_is_one_line(cli, tmp_path, override, message):
     out = tmp_path / "out"
-    result = cli("run", "lane_change", *RUN, "--set", override, "--out", str(out))
+    # the lane change is a road shift: a lane-step bound needs a lane step to bound
+    step = ("--set", "lane_step.time_s=1.0") if override.startswith("lane_step.") else ()
+    result = cli("run", "lane_change", *RUN, *step, "--set", override, "--out", str(out))
     assert_clean_failure(result, f"lane_change.toml (with --set): {message}", out)
 
 
