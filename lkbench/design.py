@@ -27,7 +27,7 @@ import numpy as np
 from lkbench.config import Scenario
 from lkbench.control import hinf, plants
 from lkbench.registry import ControllerContext
-from lkbench.vehicle.params import load_vehicle_params
+from lkbench.sim import controller_context
 
 _OUTPUTS = {"psi_e": 0, "y_cg": 1, "Y_e": 2, "beta_e": 3}
 """Rows of ``plants.lane_model``'s outputs."""
@@ -35,15 +35,7 @@ _OUTPUTS = {"psi_e": 0, "y_cg": 1, "Y_e": 2, "beta_e": 3}
 
 def scenario_context(scenario: Scenario, name: str) -> ControllerContext:
     """The design inputs of controller ``name`` in ``scenario`` (as the closed loop uses them)."""
-    spec = scenario.spec
-    return ControllerContext(
-        vehicle=load_vehicle_params(scenario.vehicle_file),
-        speed=spec.speed_m_s,
-        preview_distance=spec.control.preview_distance_m,
-        control_dt=scenario.control_dt,
-        options=spec.controllers.get(name, {}),
-        source=scenario.source,
-    )
+    return controller_context(scenario, name)
 
 
 def design_report(name: str, context: ControllerContext) -> dict[str, Any]:

@@ -49,6 +49,18 @@ class VehicleState:
 
 
 @dataclass(frozen=True)
+class SteeringLimits:
+    """Limits of the steering actuator on the mean road-wheel angle.
+
+    ``max_angle`` [rad]: the applied angle stays within +-max_angle; ``max_rate``
+    [rad/s]: it changes by at most max_rate per second.
+    """
+
+    max_angle: float
+    max_rate: float
+
+
+@dataclass(frozen=True)
 class Measurement:
     """Sensor readings handed to a controller at one control instant.
 
@@ -66,7 +78,11 @@ class Measurement:
       the CG to the lane point at the preview point;
     - ``preview_curvature`` [1/m]: lane curvature at the preview point (for
       feed-forward controllers; the paper's controllers do not use it);
-    - ``speed`` [m/s]: longitudinal speed of the vehicle.
+    - ``speed`` [m/s]: longitudinal speed of the vehicle;
+    - ``steer_applied`` [rad]: the road-wheel angle command actually applied over the
+      last control period, i.e. the controller's previous command after the steering
+      limits (``SteeringLimits``) acted on it; 0 at the first instant of a run. For
+      anti-windup; controllers may ignore it.
     """
 
     time: float
@@ -78,6 +94,7 @@ class Measurement:
     preview_curvature: float
     preview_distance: float
     speed: float
+    steer_applied: float = 0.0
 
 
 @runtime_checkable

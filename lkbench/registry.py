@@ -8,6 +8,7 @@ the decorators below; ``lkbench.builtins`` imports every built-in module once.
 from __future__ import annotations
 
 import importlib
+import math
 import os
 import sys
 from collections.abc import Callable, Mapping
@@ -17,8 +18,12 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from lkbench.errors import LkbenchError
-from lkbench.interfaces import Controller, Plant
+from lkbench.interfaces import Controller, Plant, SteeringLimits
 from lkbench.vehicle.params import Perturbation, VehicleParams
+
+DEFAULT_STEERING = SteeringLimits(max_angle=math.radians(30.0), max_rate=math.radians(30.0))
+"""30 deg and 30 deg/s: the scenario defaults of ``[control]`` max_steer_deg and
+max_steer_rate_deg_s."""
 
 
 @dataclass(frozen=True)
@@ -29,7 +34,9 @@ class ControllerContext:
     ``speed`` [m/s] the scenario speed; ``preview_distance`` L [m]; ``control_dt`` [s]
     the sample time of the controller; ``options`` the controller's own settings from
     the scenario's ``[controllers.<name>]`` table; ``source`` the file they came from
-    (validate them with ``validate(Schema, options, source, "controllers.<name>")``).
+    (validate them with ``validate(Schema, options, source, "controllers.<name>")``);
+    ``steering`` the limits of the steering actuator that acts on every command (the
+    angle actually applied is reported back in ``Measurement.steer_applied``).
     """
 
     vehicle: VehicleParams
@@ -38,6 +45,7 @@ class ControllerContext:
     control_dt: float
     options: Mapping[str, Any] = field(default_factory=dict)
     source: str = "<options>"
+    steering: SteeringLimits = DEFAULT_STEERING
 
 
 @dataclass(frozen=True)

@@ -93,8 +93,14 @@ class Sensors:
             yaw += float(self.rng.uniform(-self.yaw_noise, self.yaw_noise))
         return Pose(x, y, yaw)
 
-    def measure(self, pose: Pose, speed: float, time: float) -> Measurement:
-        """Readings at ``time`` [s] for a vehicle at (true) ``pose`` moving at ``speed`` [m/s]."""
+    def measure(
+        self, pose: Pose, speed: float, time: float, steer_applied: float = 0.0
+    ) -> Measurement:
+        """Readings at ``time`` [s] for a vehicle at (true) ``pose`` moving at ``speed`` [m/s].
+
+        ``steer_applied`` [rad], the road-wheel angle applied over the last period, is
+        passed through (the steering actuator reports it, not a sensor of the lane).
+        """
         seen = self.noisy_pose(pose)
         cos_yaw, sin_yaw = math.cos(seen.yaw), math.sin(seen.yaw)
         shift = self.lane.shift(time)
@@ -125,4 +131,5 @@ class Sensors:
             preview_curvature=k / (1.0 - k * shift),
             preview_distance=L,
             speed=speed,
+            steer_applied=steer_applied,
         )

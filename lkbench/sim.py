@@ -2,9 +2,10 @@
 
 One run is a pure function of (scenario, plant, controller, seed): it returns the
 logged time series; the metrics are computed from it (``lkbench.metrics``).
-Each control period of ``1/rate_hz`` seconds: the sensors read the current state,
-the controller returns a road-wheel angle, the steering limits act on it and the
-plant advances by one period holding that angle.
+Each control period of ``1/rate_hz`` seconds: the sensors read the current state
+(and report the angle applied over the last period), the controller returns a
+road-wheel angle, the steering limits act on it and the plant advances by one period
+holding that angle.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import pandas as pd
 import lkbench.builtins
 from lkbench.config import Scenario
 from lkbench.errors import LkbenchError, RunFailed
-from lkbench.interfaces import Plant, Pose, VehicleState
+from lkbench.interfaces import Plant, Pose, SteeringLimits, VehicleState
 from lkbench.registry import (
     PLANTS,
     ControllerContext,
@@ -88,6 +89,23 @@ def plant_context(scenario: Scenario, plant: str) -> PlantContext:
     )
 
 
+def controller_context(scenario: Scenario, controller: str) -> ControllerContext:
+    """What the controller named ``controller`` of a run of ``scenario`` is designed from."""
+    spec = scenario.spec
+    return ControllerContext(
+        vehicle=load_vehicle_params(scenario.vehicle_file),
+        speed=spec.speed_m_s,
+        preview_distance=spec.control.preview_distance_m,
+        control_dt=scenario.control_dt,
+        options=spec.controllers.get(controller, {}),
+        source=scenario.source,
+        steering=SteeringLimits(
+            math.radians(spec.control.max_steer_deg),
+            math.radians(spec.control.max_steer_rate_deg_s),
+        ),
+    )
+
+
 def lane_reference(scenario: Scenario) -> LaneReference:
     """The target lane of ``scenario``: its road, shifted by the lane step from its time."""
     step = scenario.spec.lane_step
@@ -109,20 +127,10 @@ def simulate(
     ``observer``, if given, sees the plant at every row's time (e.g. to record its motion).
     """
     spec = scenario.spec
-    context = plant_context(scenario, setup.plant)
-    nominal = context.vehicle
-    plant = plant_factory(setup.plant)(context)
+    plant = plant_factory(setup.plant)(plant_context(scenario, setup.plant))
     dt = scenario.control_dt
-    controller = controller_factory(setup.controller)(
-        ControllerContext(
-            vehicle=nominal,
-            speed=spec.speed_m_s,
-            preview_distance=spec.control.preview_distance_m,
-            control_dt=dt,
-            options=spec.controllers.get(setup.controller, {}),
-            source=scenario.source,
-        )
-    )
+    context = controller_context(scenario, setup.controller)
+    controller = controller_factory(setup.controller)(context)
     lane = lane_reference(scenario)
     sensors = Sensors(
         lane,
@@ -131,9 +139,7 @@ def simulate(
         math.radians(spec.noise.yaw_deg),
         np.random.default_rng(setup.seed),
     )
-    limiter = SteeringLimiter(
-        math.radians(spec.control.max_steer_deg), math.radians(spec.control.max_steer_rate_deg_s)
-    )
+    limiter = SteeringLimiter(context.steering.max_angle, context.steering.max_rate)
     start = lane.road.at(0.0)
     state = plant.reset(Pose(start.x, start.y, start.heading), spec.speed_m_s)
     controller.reset()
@@ -142,9 +148,10 @@ def simulate(
     n_steps = max(1, round(spec.duration_s / dt))
     log = np.empty((n_steps, len(BASE_COLUMNS)))
     extras: dict[str, np.ndarray] = {}
+    applied = 0.0
     for k in range(n_steps):
         t = k * dt
-        measurement = sensors.measure(state.pose, state.vx, t)
+        measurement = sensors.measure(state.pose, state.vx, t, applied)
         command = controller.update(measurement, dt)
         if not math.isfinite(command):
             raise RunFailed(f"controller {setup.controller!r} returned {command} at t={t:.3f} s")
@@ -163,7 +170,8 @@ def simulate(
         _record_extra(extras, state, k, n_steps)
         if observer is not None:
             observer(t, plant)
-        state = plant.step(limiter.apply(command, dt), dt)
+        applied = limiter.apply(command, dt)
+        state = plant.step(applied, dt)
         _check_finite(state, setup, t + dt)
         if progress is not None:
             progress(k + 1, n_steps)
