@@ -370,10 +370,16 @@ def design_command(
         sys.stdout.write(json.dumps(report, indent=2) + "\n")
         return
     for key in ("gamma_opt", "gamma", "closed_loop_hinf_norm", "controller_order",
-                "closed_loop_stable", "solve_time_s"):
-        stdout.print(f"{key:24s} {report[key]}")
-    poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in report["closed_loop_poles"])
-    stdout.print(f"{'closed_loop_poles':24s} {poles}")
+                "controller_strictly_proper", "controller_stable", "closed_loop_stable",
+                "sampled_loop_stable", "solve_time_s"):
+        stdout.print(f"{key:28s} {report[key]}")
+    for key in ("controller_poles", "closed_loop_poles"):
+        poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in report[key])
+        stdout.print(f"{key:28s} {poles}")
+    gain = report["controller_gain"]
+    pairs = zip(gain["omega_rad_s"], gain["sigma_max"], strict=True)
+    gains = ", ".join(f"{g:.4g} at {w:g}" for w, g in pairs)
+    stdout.print(f"{'|K(jω)| at ω (rad/s)':28s} {gains}")
     stdout.print(f"wrote {figure}")
 
 

@@ -2,9 +2,12 @@
 
 The report is a JSON-ready dict: γ_opt and γ used (units of the weighted closed loop
 from the curvature ρ [1/m] to the performance outputs), the independently computed
-closed-loop H∞ norm, controller order, closed-loop stability and poles [rad/s], solver
-status and times [s], and the steady-state response to a constant curvature on the
-linear lane model (y_cg and ψ_e per unit curvature, [m^2] and [m]).
+closed-loop H∞ norm (SLICOT AB13DD) and the peak of a frequency sweep of the same loop
+with its frequency, controller order, poles [rad/s], stability and gain |K(jω)| (the
+largest singular value: the proposed controller has two inputs), closed-loop
+stability and poles [rad/s], the sampled-data loop at the control rate, solver status
+and times [s], and the steady-state response to a constant curvature on the linear
+lane model (y_cg and ψ_e per unit curvature, [m^2] and [m]).
 
 Fig. 6 is the magnitude of the closed-loop responses from ρ to the look-down offset
 y_cg and to the look-ahead yaw error ψ_e on the linear lane model
@@ -31,6 +34,10 @@ from lkbench.sim import controller_context
 
 _OUTPUTS = {"psi_e": 0, "y_cg": 1, "Y_e": 2, "beta_e": 3}
 """Rows of ``plants.lane_model``'s outputs."""
+GAIN_FREQUENCIES = (0.1, 1.0, 10.0, 100.0)
+"""ω [rad/s] at which the report gives |K(jω)|."""
+SWEEP = np.logspace(-5, 4, 2701)
+"""Frequency grid [rad/s] of the sweep that cross-checks the closed-loop H∞ norm."""
 
 
 def scenario_context(scenario: Scenario, name: str) -> ControllerContext:
@@ -44,24 +51,61 @@ def design_report(name: str, context: ControllerContext) -> dict[str, Any]:
     result = hinf.design(spec)
     closed = _lane_closed_loop(context, result.controller, _measured(spec))
     steady_y_cg, steady_psi_e = np.real(ct.dcgain(closed)).ravel()
+    peak, peak_frequency = sweep_peak(spec.plant(), result.controller)
     return {
         "controller": name,
         "speed_m_s": context.speed,
         "preview_distance_m": context.preview_distance,
+        "control_dt_s": context.control_dt,
         "backoff": spec.backoff,
         "offset_point": spec.offset_point if name == hinf.PROPOSED else None,
         "gamma_opt": result.gamma_opt,
         "gamma": result.gamma,
+        "output_scale": result.output_scale,
         "closed_loop_hinf_norm": result.closed_loop_hinf_norm,
+        "closed_loop_sweep_peak": peak,
+        "closed_loop_peak_frequency_rad_s": peak_frequency,
         "controller_order": int(result.controller.nstates),
+        "controller_strictly_proper": result.strictly_proper,
+        "allow_unstable_controller": spec.allow_unstable_controller,
+        "controller_stable": result.controller_stable,
+        "controller_poles": _pairs(result.controller_poles),
+        "controller_gain": {
+            "omega_rad_s": list(GAIN_FREQUENCIES),
+            "sigma_max": controller_gains(result.controller, GAIN_FREQUENCIES),
+            "note": "largest singular value of K(jω) (the proposed K has two inputs)",
+        },
         "closed_loop_stable": result.closed_loop_stable,
-        "closed_loop_poles": [[float(p.real), float(p.imag)] for p in result.closed_loop_poles],
+        "closed_loop_poles": _pairs(result.closed_loop_poles),
+        "sampled_loop_stable": result.sampled_loop_stable,
+        "sampled_loop_spectral_radius": result.sampled_loop_radius,
         "solve_time_s": float(sum(result.timings.values())),
         "timings_s": dict(result.timings),
         "solver_status": dict(result.solver_status),
         "steady_y_cg_per_curvature_m2": float(steady_y_cg),
         "steady_psi_e_per_curvature_m": float(steady_psi_e),
     }
+
+
+def controller_gains(controller: ct.StateSpace, omegas: tuple[float, ...]) -> list[float]:
+    """Largest singular value of K(jω) at each ω [rad/s]."""
+    return [
+        float(np.linalg.svd(np.atleast_2d(controller(1j * w)), compute_uv=False)[0])
+        for w in omegas
+    ]
+
+
+def sweep_peak(plant: plants.GeneralizedPlant, controller: ct.StateSpace) -> tuple[float, float]:
+    """Peak over ``SWEEP`` of the largest singular value of F_l(P, K)(jω), and its ω [rad/s]."""
+    closed = plant.system.lft(controller, nu=plant.ncon, ny=plant.nmeas)
+    response = np.asarray(closed(1j * SWEEP)).reshape(closed.noutputs, closed.ninputs, -1)
+    sigma = np.linalg.svd(np.moveaxis(response, -1, 0), compute_uv=False)[:, 0]
+    k = int(np.argmax(sigma))
+    return float(sigma[k]), float(SWEEP[k])
+
+
+def _pairs(values: np.ndarray) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in values]
 
 
 def cubic_linearised(context: ControllerContext) -> ct.StateSpace:

@@ -1,9 +1,13 @@
 """The paper's two H∞ lateral controllers, ``heading_hinf`` and ``proposed_hinf``.
 
 Both are designed by LMI synthesis (``lkbench.control.lmi``) on the nominal vehicle at
-the scenario speed and preview distance, discretised with the Tustin rule at the
-control sample time, and run as a discrete state-space filter from the measurements
-to the road-wheel angle δ [rad] (positive left, ISO 8855).
+the scenario speed, preview distance and control sample time (the sampled-data loop is
+part of the verification), discretised with the Tustin rule, and run as a discrete
+state-space filter from the measurements to the road-wheel angle δ [rad] (positive
+left, ISO 8855) with observer-based anti-windup: the state update is corrected by
+H (δ_applied − δ_cmd), where δ_applied is ``Measurement.steer_applied`` (the command of
+the last period after the steering limits) and H is the gain of a Kalman predictor of
+the controller's own output (``anti_windup_gain``).
 
 - ``heading_hinf`` measures β_e = ``target_heading`` [rad].
 - ``proposed_hinf`` measures [ψ_e, y_e] = [``preview_yaw_error`` [rad],
@@ -11,7 +15,9 @@ to the road-wheel angle δ [rad] (positive left, ISO 8855).
   ``preview_offset`` instead, the signal of the row printed in Eq. 21).
 
 Options (scenario table ``[controllers.<name>]``): ``backoff`` (γ = γ_opt (1 + backoff),
-default 0.01) and, for ``proposed_hinf``, ``offset_point`` ("cg" | "preview").
+default 0.05), ``anti_windup`` (default true), ``allow_unstable_controller`` (default
+false; the design report states whether the controller is stable) and, for
+``proposed_hinf``, ``offset_point`` ("cg" | "preview").
 
 Designs are cached in memory by their inputs, so a sweep that builds a controller per
 run solves each distinct design once.
@@ -27,6 +33,7 @@ from typing import Literal
 import control as ct
 import numpy as np
 from pydantic import Field
+from scipy.linalg import solve_discrete_are
 
 from lkbench.control import plants
 from lkbench.control.lmi import SynthesisOptions, SynthesisResult, synthesize
@@ -43,7 +50,9 @@ PROPOSED = "proposed_hinf"
 class HinfOptions(StrictModel):
     """Options of an H∞ controller."""
 
-    backoff: float = Field(default=0.01, ge=0.0, le=1.0)
+    backoff: float = Field(default=0.05, ge=0.0, le=1.0)
+    anti_windup: bool = True
+    allow_unstable_controller: bool = False
 
 
 class ProposedOptions(HinfOptions):
@@ -60,7 +69,9 @@ class DesignSpec:
     vehicle: VehicleParams
     speed: float
     preview_distance: float
+    control_dt: float
     backoff: float
+    allow_unstable_controller: bool = False
     offset_point: plants.OffsetPoint = "cg"
 
     def plant(self) -> plants.GeneralizedPlant:
@@ -80,69 +91,115 @@ class DesignSpec:
         return lambda m: [m.preview_yaw_error, m.lateral_offset_cg]
 
 
-def design_spec(name: str, context: ControllerContext) -> DesignSpec:
-    """Validate the options of controller ``name`` and collect its design inputs."""
-    prefix = f"controllers.{name}"
-    if name == HEADING:
-        heading = validate(HinfOptions, context.options, context.source, prefix)
-        return DesignSpec(
-            HEADING, context.vehicle, context.speed, context.preview_distance, heading.backoff
-        )
-    if name == PROPOSED:
-        proposed = validate(ProposedOptions, context.options, context.source, prefix)
-        return DesignSpec(
-            PROPOSED,
-            context.vehicle,
-            context.speed,
-            context.preview_distance,
-            proposed.backoff,
-            proposed.offset_point,
-        )
-    raise LkbenchError(f"{name!r} is not an H∞ controller (known: {HEADING}, {PROPOSED})")
+def hinf_options(name: str, context: ControllerContext) -> HinfOptions:
+    """The validated options of H∞ controller ``name``."""
+    if name not in (HEADING, PROPOSED):
+        raise LkbenchError(f"{name!r} is not an H∞ controller (known: {HEADING}, {PROPOSED})")
+    schema = HinfOptions if name == HEADING else ProposedOptions
+    return validate(schema, context.options, context.source, f"controllers.{name}")
+
+
+def design_spec(
+    name: str, context: ControllerContext, options: HinfOptions | None = None
+) -> DesignSpec:
+    """The design inputs of controller ``name`` (``options`` validated if not given)."""
+    options = options or hinf_options(name, context)
+    return DesignSpec(
+        name,
+        context.vehicle,
+        context.speed,
+        context.preview_distance,
+        context.control_dt,
+        options.backoff,
+        options.allow_unstable_controller,
+        getattr(options, "offset_point", "cg"),
+    )
 
 
 @functools.lru_cache(maxsize=64)
 def design(spec: DesignSpec) -> SynthesisResult:
-    """The verified continuous-time design (cached by ``spec``)."""
-    return synthesize(spec.plant(), SynthesisOptions(backoff=spec.backoff))
+    """The verified continuous-time design, sampled-data loop included (cached by ``spec``)."""
+    options = SynthesisOptions(
+        backoff=spec.backoff, allow_unstable_controller=spec.allow_unstable_controller
+    )
+    return synthesize(spec.plant(), options, spec.control_dt)
 
 
 @functools.lru_cache(maxsize=64)
-def _discrete(spec: DesignSpec, control_dt: float) -> ct.StateSpace:
-    return ct.c2d(design(spec).controller, control_dt, method="tustin")
+def _discrete(spec: DesignSpec) -> ct.StateSpace:
+    """The design discretised with the Tustin rule at ``spec.control_dt`` (cached)."""
+    return ct.c2d(design(spec).controller, spec.control_dt, method="tustin")
+
+
+def anti_windup_gain(system: ct.StateSpace) -> np.ndarray:
+    """Observer gain H (n x 1) of the discrete controller ``system`` for anti-windup.
+
+    With x+ = A x + B y + H (δ_applied − δ_cmd) and δ_cmd = C x + D y, a saturated
+    actuator leaves the controller running as x+ = (A − H C) x + (B − H D) y +
+    H δ_applied: an observer of its state from the angle actually applied (Åström &
+    Rundqwist 1989). H is the steady-state Kalman predictor gain for state noise of
+    unit intensity in the controller's (balanced) coordinates and output noise of unit
+    intensity: A − H C is stable, and a mode that the output hardly sees is hardly
+    corrected, so H stays bounded (prescribed poles would need gains ~ 1/|C v| for such a
+    mode).
+    """
+    a_mat, c_mat = np.asarray(system.A), np.asarray(system.C)
+    n = a_mat.shape[0]
+    riccati = solve_discrete_are(a_mat.T, c_mat.T, np.eye(n), np.eye(c_mat.shape[0]))
+    innovation = c_mat @ riccati @ c_mat.T + np.eye(c_mat.shape[0])
+    return a_mat @ riccati @ c_mat.T @ np.linalg.inv(innovation)
 
 
 class LtiController:
-    """A discrete state-space controller x+ = A x + B y, δ = C x + D y, at a fixed sample time."""
+    """A discrete state-space controller x+ = A x + B y, δ = C x + D y, at a fixed sample time.
+
+    With an anti-windup gain H, each update first corrects the state by
+    H (δ_applied − δ_cmd) for the last period (``Measurement.steer_applied`` against the
+    command returned then); without saturation the correction is zero and the controller
+    is exactly the verified linear design.
+    """
 
     def __init__(
-        self, system: ct.StateSpace, measure: Callable[[Measurement], list[float]], name: str
+        self,
+        system: ct.StateSpace,
+        measure: Callable[[Measurement], list[float]],
+        name: str,
+        anti_windup: np.ndarray | None = None,
     ) -> None:
         self._a, self._b = np.asarray(system.A), np.asarray(system.B)
         self._c, self._d = np.asarray(system.C), np.asarray(system.D)
+        self._h = None if anti_windup is None else np.asarray(anti_windup).reshape(-1)
         self._dt = float(system.dt)
         self._measure = measure
         self._name = name
         self._x = np.zeros(self._a.shape[0])
+        self._command = 0.0
 
     def reset(self) -> None:
         self._x = np.zeros(self._a.shape[0])
+        self._command = 0.0
 
     def update(self, measurement: Measurement, dt: float) -> float:
         if abs(dt - self._dt) > 1e-9 * self._dt:
             raise LkbenchError(
                 f"{self._name} was discretised at {self._dt} s but is stepped with dt = {dt} s"
             )
+        if self._h is not None:
+            self._x = self._x + self._h * (measurement.steer_applied - self._command)
         y = np.asarray(self._measure(measurement), dtype=float)
         delta = float((self._c @ self._x + self._d @ y)[0])
         self._x = self._a @ self._x + self._b @ y
+        self._command = delta
         return delta
 
 
 def _factory(name: str) -> Callable[[ControllerContext], LtiController]:
     def build(context: ControllerContext) -> LtiController:
-        spec = design_spec(name, context)
-        return LtiController(_discrete(spec, context.control_dt), spec.measurements(), name)
+        options = hinf_options(name, context)
+        spec = design_spec(name, context, options)
+        system = _discrete(spec)
+        windup = anti_windup_gain(system) if options.anti_windup else None
+        return LtiController(system, spec.measurements(), name, windup)
 
     build.__doc__ = f"Build ``{name}`` for a scenario (design cached)."
     return build

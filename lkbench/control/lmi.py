@@ -59,16 +59,31 @@ class SynthesisOptions:
     (1, 0.1, ...). ``reconstruction_attempts``: how many of the best scales the
     controller construction may try. ``margin`` [-]: strictness of the LMIs, relative
     to the scaled γ.
-    ``coupling_margin`` [-]: least eigenvalue of [[R, I], [I, S]] in the scaled problem.
+    ``coupling_margin`` [-]: least eigenvalue of [[Y, I], [I, X]] in the scaled problem.
+    ``gain_bound`` [-]: bound on the spectral norms of the transformed controller
+    matrices Â, B̂, Ĉ (, D̂) in the scaled problem.
+    ``strictly_proper``: try D_K = 0 first (a proper controller only if that fails).
+    ``nyquist_disk``: with a sample time T, confine every closed-loop pole to the disk
+    |s| <= π/T (the Nyquist frequency), which a controller sampled at T can realise.
+    ``allow_unstable_controller``: accept a controller with poles in the right half-plane
+    (it is still reported as unstable).
+    ``minimal_tolerance`` [-]: states of a stable controller whose Hankel singular value
+    is below this fraction of the largest are removed (balanced truncation; they change
+    K by at most 2 Σ of the removed values, and the reduced K is what is verified).
     ``tolerance`` [-]: verified closed-loop norm must be <= γ (1 + tolerance).
     """
 
-    backoff: float = 0.01
+    backoff: float = 0.05
     solver: str = "CLARABEL"
     scale_decades: int = 9
     reconstruction_attempts: int = 4
     margin: float = 1e-9
     coupling_margin: float = 1e-3
+    gain_bound: float = 1e3
+    strictly_proper: bool = True
+    nyquist_disk: bool = True
+    allow_unstable_controller: bool = False
+    minimal_tolerance: float = 1e-4
     tolerance: float = 1e-3
 
 
@@ -78,8 +93,12 @@ class SynthesisResult:
 
     ``controller`` is continuous-time, u = K y. ``gamma_opt`` is the LMI optimum,
     ``gamma`` the level the controller was built for, ``closed_loop_hinf_norm`` the
-    independently computed norm of the closed loop. ``solver_status`` maps each SDP
-    stage to cvxpy's status; ``timings`` [s] map each stage to its wall time.
+    independently computed norm of the closed loop, ``closed_loop_poles`` and
+    ``controller_poles`` [rad/s] the eigenvalues of the closed loop and of the
+    controller. ``sample_time`` [s] is the sample time of the sampled-data check (None:
+    not checked) and ``sampled_loop_radius`` [-] the spectral radius of that loop
+    (plant discretised ZOH, controller Tustin). ``solver_status`` maps each SDP stage to
+    cvxpy's status; ``timings`` [s] map each stage to its wall time.
     """
 
     controller: ct.StateSpace
@@ -87,13 +106,38 @@ class SynthesisResult:
     gamma: float
     closed_loop_hinf_norm: float
     closed_loop_poles: np.ndarray
+    controller_poles: np.ndarray
     output_scale: float
+    sample_time: float | None = None
+    sampled_loop_radius: float | None = None
     solver_status: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
     def closed_loop_stable(self) -> bool:
         return bool(np.all(self.closed_loop_poles.real < 0.0))
+
+    @property
+    def controller_stable(self) -> bool:
+        return bool(np.all(self.controller_poles.real < 0.0))
+
+    @property
+    def strictly_proper(self) -> bool:
+        return not np.any(np.asarray(self.controller.D))
+
+    @property
+    def sampled_loop_stable(self) -> bool | None:
+        if self.sampled_loop_radius is None:
+            return None
+        return self.sampled_loop_radius < 1.0
+
+
+@dataclass(frozen=True)
+class _Verification:
+    norm: float
+    closed_loop_poles: np.ndarray
+    controller_poles: np.ndarray
+    sampled_loop_radius: float | None
 
 
 @dataclass(frozen=True)
@@ -122,13 +166,18 @@ class _Partition:
         )
 
 
-def synthesize(plant: GeneralizedPlant, options: SynthesisOptions | None = None) -> SynthesisResult:
+def synthesize(
+    plant: GeneralizedPlant,
+    options: SynthesisOptions | None = None,
+    sample_time: float | None = None,
+) -> SynthesisResult:
     """Minimise γ over Eqs. (12)-(14), build a controller at γ_opt (1 + backoff), verify it.
 
     The controller is built first at the output scale c = 1/γ_opt (scaled γ ~ 1, where
     the reconstruction is best conditioned), then at the ladder's scales in order of
-    increasing γ; the first controller that passes verification is returned, else the
-    last failure is raised.
+    increasing γ, strictly proper first (``options.strictly_proper``); the first
+    controller that passes verification (``_verify``; with ``sample_time`` [s] also the
+    sampled-data loop) is returned, else the first failure of the last kind tried.
     """
     opts = options or SynthesisOptions()
     part = _partition(plant)
@@ -139,35 +188,50 @@ def synthesize(plant: GeneralizedPlant, options: SynthesisOptions | None = None)
     gamma_opt = ladder[0].gamma
     timings = {"gamma_opt": time.perf_counter() - start}
     gamma = gamma_opt * (1.0 + opts.backoff)
-    failure = SynthesisError("solver", "no output scale left to try")
+    failures: list[SynthesisError] = []
+    radius = np.pi / sample_time if sample_time and opts.nyquist_disk else None
     scales = [1.0 / gamma_opt] + [solve.scale for solve in ladder]
-    for scale in scales[: opts.reconstruction_attempts]:
-        status = {"gamma_opt": ladder[0].status}
-        scaled = _scale_outputs(balanced, scale)
-        start = time.perf_counter()
-        try:
-            gamma_rs = gamma_opt * (1.0 + opts.backoff / 2) * scale
-            r_mat, s_mat = _feasible_rs(scaled, gamma_rs, opts, status)
-            omega = _controller_matrices(scaled, r_mat, s_mat, gamma * scale, opts, status)
-            controller = _controller(part, part.a.shape[0], omega)
-            timings["reconstruction"] = time.perf_counter() - start
+    for strictly_proper in (True, False)[0 if opts.strictly_proper else 1 :]:
+        for scale in scales[: opts.reconstruction_attempts]:
+            status = {"gamma_opt": ladder[0].status}
             start = time.perf_counter()
-            norm, poles = _verify(plant, controller, gamma, opts.tolerance)
-        except SynthesisError as exc:
-            failure = exc
-            continue
-        timings["verification"] = time.perf_counter() - start
-        return SynthesisResult(
-            controller=controller,
-            gamma_opt=gamma_opt,
-            gamma=gamma,
-            closed_loop_hinf_norm=norm,
-            closed_loop_poles=poles,
-            output_scale=scale,
-            solver_status=status,
-            timings=timings,
-        )
-    raise failure
+            try:
+                omega = _controller_matrices(
+                    _scale_outputs(balanced, scale),
+                    gamma * scale,
+                    opts,
+                    strictly_proper,
+                    radius,
+                    status,
+                )
+                controller = _minimal(_controller(part, part.a.shape[0], omega), opts)
+                timings["reconstruction"] = time.perf_counter() - start
+                start = time.perf_counter()
+                checked = _verify(plant, controller, gamma, opts, sample_time)
+            except SynthesisError as exc:
+                failures.append(exc)
+                continue
+            timings["verification"] = time.perf_counter() - start
+            return SynthesisResult(
+                controller=controller,
+                gamma_opt=gamma_opt,
+                gamma=gamma,
+                closed_loop_hinf_norm=checked.norm,
+                closed_loop_poles=checked.closed_loop_poles,
+                controller_poles=checked.controller_poles,
+                output_scale=scale,
+                sample_time=sample_time,
+                sampled_loop_radius=checked.sampled_loop_radius,
+                solver_status=status,
+                timings=timings,
+            )
+    raise _most_telling(failures)
+
+
+def _most_telling(failures: list[SynthesisError]) -> SynthesisError:
+    """The failure that got furthest (a failed check over an unsolved LMI), first of those."""
+    order = ["solver", "infeasible", "reconstruction"]
+    return max(failures, key=lambda exc: order.index(exc.check) if exc.check in order else 3)
 
 
 def gamma_optimal(plant: GeneralizedPlant, options: SynthesisOptions | None = None) -> float:
@@ -317,80 +381,85 @@ def _rs_constraints(
     return r_mat, s_mat, constraints
 
 
-def _feasible_rs(
-    part: _Partition, gamma: float, opts: SynthesisOptions, status: dict[str, str]
-) -> tuple[np.ndarray, np.ndarray]:
-    """R, S at a fixed γ > γ_opt, of least trace, with [[R, I], [I, S]] >= coupling_margin I.
-
-    The least trace keeps R, S (and hence the closed-loop Lyapunov matrix) small; the
-    coupling margin keeps S - R^-1 positive definite, so a full-order controller exists.
-    """
-    n = part.a.shape[0]
-    r_mat, s_mat, constraints = _rs_constraints(part, gamma, opts.margin * gamma)
-    coupling = cp.bmat([[r_mat, np.eye(n)], [np.eye(n), s_mat]])
-    constraints.append(_sym(coupling) >> opts.coupling_margin * np.eye(2 * n))
-    solve_status = _solve(
-        cp.Problem(cp.Minimize(cp.trace(r_mat + s_mat)), constraints), opts.solver
-    )
-    status["rs"] = solve_status
-    if r_mat.value is None or s_mat.value is None:
-        raise SynthesisError(
-            "infeasible", f"no R, S at γ = γ_opt(1 + {opts.backoff}) (status {solve_status})"
-        )
-    return _symmetric(r_mat.value), _symmetric(s_mat.value)
-
-
 def _controller_matrices(
     part: _Partition,
-    r_mat: np.ndarray,
-    s_mat: np.ndarray,
     gamma: float,
     opts: SynthesisOptions,
+    strictly_proper: bool,
+    radius: float | None,
     status: dict[str, str],
 ) -> np.ndarray:
-    """Ω = [[A_K, B_K], [C_K, D_K]] of a full-order controller from R and S (D22 = 0)."""
-    n, nw, nu, nz, ny = part.sizes
-    gap = _symmetric(s_mat - np.linalg.inv(r_mat))
-    eigval, eigvec = np.linalg.eigh(gap)
-    if eigval.min() <= 0.0:
-        raise SynthesisError(
-            "reconstruction",
-            f"S - R^-1 is not positive definite (least eigenvalue {eigval.min():.3g})",
-        )
-    n_mat = eigvec * np.sqrt(eigval)
-    x_cl = np.block([[s_mat, n_mat], [n_mat.T, np.eye(n)]])
+    """Ω = [[A_K, B_K], [C_K, D_K]] of a full-order controller at level γ (D22 = 0).
 
-    omega = cp.Variable((n + nu, n + ny))
-    zero = np.zeros
-    a0 = sla.block_diag(part.a, zero((n, n)))
-    b_bar = np.block([[zero((n, n)), part.b2], [np.eye(n), zero((n, nu))]])
-    c_bar = np.block([[zero((n, n)), np.eye(n)], [part.c2, zero((ny, n))]])
-    b0 = np.vstack([part.b1, zero((n, nw))])
-    d21_bar = np.vstack([zero((n, nw)), part.d21])
-    c0 = np.hstack([part.c1, zero((nz, n))])
-    d12_bar = np.hstack([zero((nz, n)), part.d12])
-    a_cl = a0 + b_bar @ omega @ c_bar
-    b_cl = b0 + b_bar @ omega @ d21_bar
-    c_cl = c0 + d12_bar @ omega @ c_bar
-    d_cl = part.d11 + d12_bar @ omega @ d21_bar
-    bounded_real = cp.bmat(
+    Scherer–Gahinet–Chilali change of variables: with the closed-loop Lyapunov matrix
+    P = [[X, N], [N', *]], P^-1 = [[Y, M], [M', *]] (N M' = I − X Y), the bounded-real
+    LMI of the closed loop is affine in X, Y and Â = N A_K M' + N B_K C2 Y + X B2 C_K M'
+    + X (A + B2 D_K C2) Y, B̂ = N B_K + X B2 D_K, Ĉ = C_K M' + D_K C2 Y, D̂ = D_K.
+    With ``radius`` every closed-loop pole also lies in the disk |s| <= radius
+    (Chilali–Gahinet region LMI with the same Lyapunov matrix). Among the solutions
+    (D̂ = 0 when ``strictly_proper``) it takes the one of least trace(X + Y) + ‖B̂‖ +
+    ‖Ĉ‖ (+ ‖D̂‖), with ‖Â‖, ‖B̂‖, ‖Ĉ‖, ‖D̂‖ <= gain_bound and [[Y, I], [I, X]] >=
+    coupling_margin I (spectral norms), and inverts the change of variables.
+    """
+    n, nw, nu, nz, ny = part.sizes
+    a, b1, b2, c1, c2 = part.a, part.b1, part.b2, part.c1, part.c2
+    d11, d12, d21 = part.d11, part.d12, part.d21
+    x_mat = cp.Variable((n, n), symmetric=True)
+    y_mat = cp.Variable((n, n), symmetric=True)
+    a_hat = cp.Variable((n, n))
+    b_hat = cp.Variable((n, ny))
+    c_hat = cp.Variable((nu, n))
+    d_hat = np.zeros((nu, ny)) if strictly_proper else cp.Variable((nu, ny))
+    a_d = a + b2 @ d_hat @ c2
+    lmi = cp.bmat(
         [
-            [a_cl.T @ x_cl + x_cl @ a_cl, x_cl @ b_cl, c_cl.T],
-            [b_cl.T @ x_cl, -gamma * np.eye(nw), d_cl.T],
-            [c_cl, d_cl, -gamma * np.eye(nz)],
+            [a @ y_mat + b2 @ c_hat, a_d, b1 + b2 @ d_hat @ d21, np.zeros((n, nz))],
+            [a_hat, x_mat @ a + b_hat @ c2, x_mat @ b1 + b_hat @ d21, np.zeros((n, nz))],
+            [np.zeros((nw, n)), np.zeros((nw, n)), -gamma / 2 * np.eye(nw), np.zeros((nw, nz))],
+            [c1 @ y_mat + d12 @ c_hat, c1 + d12 @ d_hat @ c2, d11 + d12 @ d_hat @ d21,
+             -gamma / 2 * np.eye(nz)],
         ]
-    )
-    size = bounded_real.shape[0]
-    bound = cp.Variable()
+    )  # fmt: skip
+    identity = np.eye(n)
+    coupling = cp.bmat([[y_mat, identity], [identity, x_mat]])
+    gains = [cp.sigma_max(b_hat), cp.sigma_max(c_hat)]
+    if not strictly_proper:
+        gains.append(cp.sigma_max(d_hat))
     constraints = [
-        _sym(bounded_real) << -opts.margin * gamma * np.eye(size),
-        cp.bmat([[bound * np.eye(n + nu), omega], [omega.T, bound * np.eye(n + ny)]]) >> 0,
+        lmi + lmi.T << -opts.margin * gamma * np.eye(2 * n + nw + nz),
+        _sym(coupling) >> opts.coupling_margin * np.eye(2 * n),
+        cp.sigma_max(a_hat) <= opts.gain_bound,
+        *[gain <= opts.gain_bound for gain in gains],
     ]
-    solve_status = _solve(cp.Problem(cp.Minimize(bound), constraints), opts.solver)
+    if radius is not None:
+        # Π2' A_cl Π1, the closed-loop matrix in the transformed variables
+        a_cl = cp.bmat([[a @ y_mat + b2 @ c_hat, a_d], [a_hat, x_mat @ a + b_hat @ c2]])
+        disk = cp.bmat([[-radius * coupling, a_cl], [a_cl.T, -radius * coupling]])
+        constraints.append(_sym(disk) << 0)
+    objective = cp.Minimize(cp.trace(x_mat + y_mat) + sum(gains))
+    solve_status = _solve(cp.Problem(objective, constraints), opts.solver)
     status["controller"] = solve_status
-    if omega.value is None:
-        raise SynthesisError("reconstruction", f"controller LMI not solved (status {solve_status})")
-    return np.asarray(omega.value)
+    if x_mat.value is None or y_mat.value is None:
+        raise SynthesisError(
+            "infeasible",
+            f"no {'strictly proper ' if strictly_proper else ''}controller at "
+            f"γ = γ_opt(1 + {opts.backoff}) (status {solve_status})",
+        )
+    x_val, y_val = _symmetric(x_mat.value), _symmetric(y_mat.value)
+    d_k = np.zeros((nu, ny)) if strictly_proper else np.asarray(d_hat.value)
+    # N M' = I − X Y, split evenly by the SVD so that neither factor is ill-conditioned
+    u_svd, sigma, vt_svd = np.linalg.svd(identity - x_val @ y_val)
+    n_mat, m_mat = u_svd * np.sqrt(sigma), vt_svd.T * np.sqrt(sigma)
+    c_k = np.linalg.solve(m_mat, (c_hat.value - d_k @ c2 @ y_val).T).T
+    b_k = np.linalg.solve(n_mat, b_hat.value - x_val @ b2 @ d_k)
+    rest = (
+        a_hat.value
+        - n_mat @ b_k @ c2 @ y_val
+        - x_val @ b2 @ c_k @ m_mat.T
+        - x_val @ (a + b2 @ d_k @ c2) @ y_val
+    )
+    a_k = np.linalg.solve(m_mat, np.linalg.solve(n_mat, rest).T).T
+    return np.block([[a_k, b_k], [c_k, d_k]])
 
 
 def _controller(part: _Partition, order: int, omega: np.ndarray) -> ct.StateSpace:
@@ -402,22 +471,71 @@ def _controller(part: _Partition, order: int, omega: np.ndarray) -> ct.StateSpac
     return k0
 
 
+def _minimal(controller: ct.StateSpace, opts: SynthesisOptions) -> ct.StateSpace:
+    """``controller`` in balanced form, without its (numerically) uncontrollable or
+    unobservable states.
+
+    An unstable controller is returned as it is (balancing needs a stable one).
+    """
+    if controller.nstates == 0 or np.any(np.linalg.eigvals(controller.A).real >= 0.0):
+        return controller
+    hsv = ct.hsvd(controller)
+    keep = int(np.sum(hsv >= opts.minimal_tolerance * hsv[0]))
+    return ct.balred(controller, keep, method="truncate")
+
+
 def _verify(
-    plant: GeneralizedPlant, controller: ct.StateSpace, gamma: float, tolerance: float
-) -> tuple[float, np.ndarray]:
-    """Closed loop stable and ||F_l(P, K)||_inf <= γ (1 + tolerance), both computed afresh."""
+    plant: GeneralizedPlant,
+    controller: ct.StateSpace,
+    gamma: float,
+    opts: SynthesisOptions,
+    sample_time: float | None,
+) -> _Verification:
+    """Every check, computed afresh from the plant and the controller.
+
+    Controller stable (unless ``allow_unstable_controller``), closed loop stable,
+    ||F_l(P, K)||_inf <= γ (1 + tolerance) by python-control (SLICOT AB13DD), and with
+    ``sample_time`` the sampled-data loop: P's control-to-measurement part discretised
+    with a zero-order hold, K with the Tustin rule, closed (u = K y), spectral radius < 1.
+    """
+    controller_poles = np.linalg.eigvals(controller.A) if controller.nstates else np.array([])
+    if not opts.allow_unstable_controller and np.any(controller_poles.real >= 0.0):
+        worst = controller_poles[np.argmax(controller_poles.real)]
+        raise SynthesisError("controller stability", f"controller pole at s = {worst:.4g}")
     closed = plant.system.lft(controller, nu=plant.ncon, ny=plant.nmeas)
     poles = np.linalg.eigvals(closed.A)
     if not np.all(poles.real < 0.0):
         worst = poles[np.argmax(poles.real)]
         raise SynthesisError("closed-loop stability", f"closed-loop pole at s = {worst:.4g}")
     norm = float(ct.norm(closed, p="inf"))
-    if not norm <= gamma * (1.0 + tolerance):
+    if not norm <= gamma * (1.0 + opts.tolerance):
         raise SynthesisError(
             "closed-loop norm",
-            f"||T_zw||_inf = {norm:.6g} exceeds γ = {gamma:.6g} (1 + {tolerance:g})",
+            f"||T_zw||_inf = {norm:.6g} exceeds γ = {gamma:.6g} (1 + {opts.tolerance:g})",
         )
-    return norm, poles
+    radius = None if sample_time is None else sampled_loop_radius(plant, controller, sample_time)
+    if radius is not None and not radius < 1.0:
+        raise SynthesisError(
+            "sampled-data stability",
+            f"the loop sampled at {sample_time:g} s has spectral radius {radius:.6g} >= 1",
+        )
+    return _Verification(norm, poles, controller_poles, radius)
+
+
+def sampled_loop_radius(
+    plant: GeneralizedPlant, controller: ct.StateSpace, sample_time: float
+) -> float:
+    """Spectral radius of u = K_d y around P_22 at ``sample_time`` [s] (ZOH plant, Tustin K).
+
+    The closed loop includes P's weight states (unobservable from y), whose discrete
+    poles exp(p T) lie inside the unit circle for stable weights.
+    """
+    sys, nu, ny = plant.system, plant.ncon, plant.nmeas
+    p22 = ct.ss(sys.A, sys.B[:, -nu:], sys.C[-ny:], sys.D[-ny:, -nu:])
+    loop = ct.feedback(
+        ct.c2d(p22, sample_time, "zoh"), ct.c2d(controller, sample_time, "tustin"), sign=1
+    )
+    return float(np.max(np.abs(np.linalg.eigvals(loop.A))))
 
 
 def _solve(problem: cp.Problem, solver: str) -> str:
