@@ -80,11 +80,9 @@ def test_table_lists_every_registered_controller_by_default(cli, tmp_path):
     from lkbench.registry import CONTROLLERS
 
     result = cli("run", "lane_change", "--plant", "single_track", "--out", str(tmp_path))
-    # the default comparison completes even though heading_hinf diverges on the lane change
-    # (docs/control.md): the failure is a column of the table and a line, exit 0
+    # a run that fails would be a column of the table and a line, exit 0
     assert result.code == 0, result.err
     failed = [line for line in result.out.splitlines() if line.startswith("failed: ")]
-    assert any("heading_hinf on single_track diverged" in line for line in failed)
     for name in CONTROLLERS:
         assert name in result.out
         written = (tmp_path / "lane_change" / name / "metrics.json").exists()

@@ -1,24 +1,33 @@
-"""Design models, the registered H∞ controllers and the design report."""
+"""Design models, the registered H∞ controllers, their anti-windup and the design report."""
 
 from __future__ import annotations
 
 import json
+import math
 import time
+from pathlib import Path
 
 import control as ct
 import numpy as np
 import pytest
 
 from lkbench import design
+from lkbench.config import load_scenario
 from lkbench.control import hinf, plants
 from lkbench.errors import ConfigError, LkbenchError
 from lkbench.interfaces import Measurement
-from lkbench.registry import ControllerContext, controller_factory
+from lkbench.registry import DEFAULT_STEERING, ControllerContext, controller_factory
+from lkbench.runner import run_one
+from lkbench.sim import RunSetup, simulate
 from lkbench.vehicle.params import load_vehicle_params
 
 SPEED = 22.0
 PREVIEW = 10.0
 DT = 0.01
+REPO = Path(__file__).resolve().parents[1]
+LONG_CIRCLE = REPO / "tests" / "circle_300_then_straight.toml"
+BAND = 0.07
+"""Settling band [m] of the scenarios."""
 
 
 @pytest.fixture(scope="module")
@@ -64,11 +73,37 @@ def test_preview_offset_row_is_consistent_with_the_cg_row(context):
 def test_controller_steers_towards_the_lane(context, name):
     controller = controller_factory(name)(context)
     controller.reset()
-    # lane 0.5 m to the left everywhere: held, the command must turn left
-    reading = measurement(lateral_offset_cg=0.5, preview_offset=0.5, target_heading=0.05)
-    deltas = [controller.update(reading, DT) for _ in range(200)]
+    # lane 0.5 m to the left everywhere: held, the command must turn left (ideal actuator)
+    deltas = [0.0]
+    for _ in range(200):
+        reading = measurement(lateral_offset_cg=0.5, preview_offset=0.5, target_heading=0.05,
+                              steer_applied=deltas[-1])
+        deltas.append(controller.update(reading, DT))
     assert all(np.isfinite(deltas))
     assert deltas[-1] > 0.0
+
+
+@pytest.mark.parametrize("name", [hinf.PROPOSED, hinf.HEADING])
+def test_anti_windup_is_silent_without_saturation(context, name):
+    """With the applied angle equal to the command, the controller is the linear design."""
+    with_aw = controller_factory(name)(context)
+    without = controller_factory(name)(ControllerContext(
+        context.vehicle, SPEED, PREVIEW, DT, {"anti_windup": False}))
+    rng = np.random.default_rng(1)
+    last = 0.0
+    for _ in range(100):
+        values = dict(lateral_offset_cg=rng.normal(0, 0.1), target_heading=rng.normal(0, 0.01),
+                      preview_yaw_error=rng.normal(0, 0.01))
+        last = with_aw.update(measurement(**values, steer_applied=last), DT)
+        assert last == pytest.approx(without.update(measurement(**values), DT), abs=1e-12)
+
+
+def test_anti_windup_gain_gives_a_stable_observer(context):
+    for name in (hinf.PROPOSED, hinf.HEADING):
+        system = hinf._discrete(hinf.design_spec(name, context)).system
+        gain = hinf.anti_windup_gain(system)
+        observer = np.asarray(system.A) - gain @ np.asarray(system.C)
+        assert np.max(np.abs(np.linalg.eigvals(observer))) < 1.0
 
 
 def test_design_is_cached(context):
@@ -102,6 +137,10 @@ def test_design_report_and_figure(context, tmp_path):
         "controller_order",
         "closed_loop_stable",
         "closed_loop_poles",
+        "controller_poles",
+        "controller_stable",
+        "sampled_loop_stable",
+        "controller_gain",
         "solve_time_s",
     ):
         assert key in report
@@ -112,11 +151,33 @@ def test_design_report_and_figure(context, tmp_path):
     assert path.stat().st_size > 10_000
 
 
+@pytest.mark.parametrize("name", [hinf.HEADING, hinf.PROPOSED])
+def test_designs_at_the_lane_change_settings_pass_every_check(name):
+    """22 m/s, the scenario's L and rate: stable controller and loops, γ <= 1.05 γ_opt."""
+    scenario = load_scenario("lane_change")
+    context = design.scenario_context(scenario, name)
+    report = design.design_report(name, context)
+    assert report["preview_distance_m"] == scenario.spec.control.preview_distance_m
+    assert report["controller_stable"] and report["closed_loop_stable"]
+    assert report["sampled_loop_stable"] and report["controller_strictly_proper"]
+    assert report["gamma"] <= 1.05 * report["gamma_opt"] * (1 + 1e-12)
+    assert report["closed_loop_hinf_norm"] <= report["gamma"] * (1 + 1e-3)
+    poles = [complex(re, im) for re, im in report["controller_poles"]]
+    assert len(poles) == report["controller_order"] and all(p.real < 0 for p in poles)
+    gains = report["controller_gain"]["sigma_max"]
+    controller = hinf.design(hinf.design_spec(name, context)).controller
+    assert gains[-1] == pytest.approx(np.linalg.norm(np.atleast_2d(controller(100j)), 2),
+                                      rel=1e-9)
+
+
 def test_design_command(cli, tmp_path):
     result = cli("design", "heading_hinf", "--json", "--out", str(tmp_path))
     assert result.code == 0, result.err
     report = json.loads(result.out)
-    assert report["closed_loop_stable"] and report["controller_order"] == 6
+    assert report["closed_loop_stable"] and report["controller_stable"]
+    assert report["sampled_loop_stable"] and report["sampled_loop_spectral_radius"] < 1.0
+    assert len(report["controller_poles"]) == report["controller_order"]
+    assert len(report["controller_gain"]["sigma_max"]) == 4
     assert (tmp_path / "circle_300_fig6_bode.png").exists()
 
 
@@ -124,3 +185,57 @@ def test_design_command_refuses_a_non_hinf_controller(cli, tmp_path):
     result = cli("design", "cubic", "--out", str(tmp_path))
     assert result.code == 2
     assert "not an H∞ controller" in result.err
+
+
+def test_controllers_learn_the_limits_and_the_applied_angle(monkeypatch):
+    """Recomputed here: the applied angle is the command rate- and angle-limited."""
+    from tests.plugins.recording import Recorder
+
+    monkeypatch.chdir(REPO)
+    Recorder.contexts.clear()
+    Recorder.log.clear()
+    scenario = load_scenario("lane_change", ["duration_s=1.0", "control.max_steer_deg=5.0",
+                                             "control.max_steer_rate_deg_s=20.0"])
+    simulate(scenario, RunSetup("single_track", "tests.plugins.recording:Recorder", 0))
+    (context,) = Recorder.contexts
+    max_angle, max_rate = math.radians(5.0), math.radians(20.0)
+    assert context.steering.max_angle == pytest.approx(max_angle)
+    assert context.steering.max_rate == pytest.approx(max_rate)
+    assert DEFAULT_STEERING.max_angle == pytest.approx(math.radians(30.0))
+    applied = 0.0
+    assert Recorder.log[0][0].steer_applied == 0.0
+    for (_, command), (after, _) in zip(Recorder.log, Recorder.log[1:], strict=False):
+        step = max_rate * scenario.control_dt
+        applied = min(max(command, applied - step, -max_angle), applied + step, max_angle)
+        assert after.steer_applied == pytest.approx(applied, abs=1e-15)
+    assert max(abs(m.steer_applied) for m, _ in Recorder.log) > 0.5 * max_angle
+
+
+def test_a_rate_saturating_lane_change_settles_with_anti_windup_only():
+    """The 3.5 m step asks heading_hinf for ~20 rad: without anti-windup the rate limit
+    leaves it in a limit cycle, with it the lane change settles."""
+    runs = {}
+    for windup in (True, False):
+        scenario = load_scenario(
+            "lane_change", [f"controllers.heading_hinf.anti_windup={str(windup).lower()}"])
+        result = run_one(scenario, RunSetup("single_track", hinf.HEADING, 0))
+        runs[windup] = result
+    frame = runs[True].timeseries
+    assert np.max(np.abs(frame["steer_cmd_rad"] - frame["steer_rad"])) > 0.1  # it saturates
+    assert math.isfinite(runs[True].metrics["t_s_s"])
+    assert not math.isfinite(runs[False].metrics["t_s_s"])
+
+
+@pytest.mark.parametrize("name", ["cubic", hinf.HEADING, hinf.PROPOSED])
+def test_long_circle_then_straight_ends_in_the_band(name):
+    """60 s: 43 s on the 300 m circle, then a straight. No drift, no windup."""
+    result = run_one(load_scenario(str(LONG_CIRCLE)), RunSetup("single_track", name, 0))
+    offset = result.timeseries["lane_offset_m"].to_numpy()
+    assert abs(offset[-1]) < BAND
+    assert np.max(np.abs(offset[-100:])) < BAND
+
+
+def test_heading_lane_change_settles_on_the_multibody_plant():
+    result = run_one(load_scenario("lane_change"), RunSetup("multibody", hinf.HEADING, 0))
+    assert math.isfinite(result.metrics["t_s_s"])
+    assert result.metrics["y_e_max_m"] < 0.5

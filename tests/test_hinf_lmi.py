@@ -8,12 +8,14 @@ import pytest
 from slycot import sb10ad
 from slycot.exceptions import SlycotError
 
+from lkbench import design
 from lkbench.control import lmi, plants
 from lkbench.control.plants import GeneralizedPlant
 from lkbench.vehicle.params import load_vehicle_params
 
 SPEED = 22.0
 PREVIEW = 10.0
+DT = 0.01
 
 
 @pytest.fixture(scope="module")
@@ -81,13 +83,61 @@ def test_singular_lmi_gamma_is_the_regularised_limit(lane_plant):
     assert gamma_lmi == pytest.approx(riccati_gamma(regularised, gamma_lmi), rel=1e-2)
 
 
-def test_lane_controller_is_verified(lane_plant):
-    result = lmi.synthesize(lane_plant)
+@pytest.fixture(scope="module")
+def lane_design(lane_plant) -> lmi.SynthesisResult:
+    return lmi.synthesize(lane_plant, sample_time=DT)
+
+
+def test_lane_controller_is_verified(lane_plant, lane_design):
+    result = lane_design
     assert result.closed_loop_stable
-    assert result.gamma == pytest.approx(result.gamma_opt * 1.01)
+    assert result.gamma == pytest.approx(result.gamma_opt * 1.05)
     norm = ct.norm(lane_plant.system.lft(result.controller, nu=1, ny=lane_plant.nmeas), p="inf")
     assert norm <= result.gamma * (1 + 1e-3)
     assert result.closed_loop_hinf_norm == pytest.approx(norm, rel=1e-6)
+
+
+def test_lane_controller_is_stable_strictly_proper_and_within_the_nyquist_disk(lane_design):
+    poles = np.linalg.eigvals(lane_design.controller.A)
+    assert lane_design.controller_stable and np.all(poles.real < 0)
+    assert lane_design.strictly_proper and not np.any(lane_design.controller.D)
+    assert np.all(np.abs(poles) <= np.pi / DT * (1 + 1e-6))
+
+
+def test_lane_sampled_loop_is_stable(lane_plant, lane_design):
+    """Recomputed here: plant ZOH at DT, controller Tustin, u = K y."""
+    sys, ny = lane_plant.system, lane_plant.nmeas
+    p22 = ct.c2d(ct.ss(sys.A, sys.B[:, -1:], sys.C[-ny:], sys.D[-ny:, -1:]), DT, "zoh")
+    k_d = ct.c2d(lane_design.controller, DT, "tustin")
+    a_loop = np.block([
+        [p22.A + p22.B @ k_d.D @ p22.C, p22.B @ k_d.C],
+        [k_d.B @ p22.C, k_d.A],
+    ])  # fmt: skip
+    radius = np.max(np.abs(np.linalg.eigvals(a_loop)))
+    assert radius < 1.0
+    assert lane_design.sampled_loop_stable
+    assert lane_design.sampled_loop_radius == pytest.approx(radius, abs=1e-9)
+
+
+def test_lane_norm_matches_a_frequency_sweep(lane_plant, lane_design):
+    peak, _ = design.sweep_peak(lane_plant, lane_design.controller)
+    assert lane_design.closed_loop_hinf_norm * (1 - 1e-3) <= peak
+    assert peak <= lane_design.closed_loop_hinf_norm * (1 + 1e-6)
+
+
+def test_frequencywise_bound_is_below_gamma_opt_and_shows_where_it_is_pinned(
+    lane_plant, lane_design
+):
+    """The proposed optimum is pinned at DC (steady cornering forces ψ_e), the heading one
+    is not: its bound peaks near 1 rad/s and is small at DC."""
+    omegas = np.logspace(-5, 3, 801)
+    bound = design.frequencywise_lower_bound(lane_plant, omegas)
+    assert bound.max() <= lane_design.gamma_opt * (1 + 1e-6)
+    if lane_plant.nmeas == 2:  # proposed
+        assert bound[0] == pytest.approx(lane_design.gamma_opt, rel=1e-3)
+    else:
+        assert 0.5 < omegas[np.argmax(bound)] < 3.0
+        assert bound[0] < 0.05 * lane_design.gamma_opt
 
 
 def skogestad_mixed_sensitivity() -> GeneralizedPlant:
@@ -106,12 +156,16 @@ def skogestad_mixed_sensitivity() -> GeneralizedPlant:
 
 
 def test_textbook_gamma():
+    """The reconstruction puts the S/KS controller's near-integrator (the weight's pole
+    at -1e-3) just right of the origin; the option lets it through, reported unstable."""
     plant = skogestad_mixed_sensitivity()
-    result = lmi.synthesize(plant)
+    result = lmi.synthesize(plant, lmi.SynthesisOptions(allow_unstable_controller=True))
     assert result.gamma_opt == pytest.approx(1.37, rel=5e-3)
     assert result.gamma_opt == pytest.approx(riccati_gamma(plant, result.gamma_opt), rel=5e-3)
     assert result.closed_loop_stable
     assert result.closed_loop_hinf_norm <= result.gamma * (1 + 1e-3)
+    poles = np.linalg.eigvals(result.controller.A)
+    assert result.controller_stable == bool(np.all(poles.real < 0))
 
 
 def test_unstabilisable_plant_is_refused():
@@ -139,17 +193,36 @@ def test_solver_failure_is_reported():
 
 
 def test_infeasible_gamma_is_reported():
-    """Below γ_opt no R, S exist."""
+    """Below γ_opt no controller exists."""
     part = lmi._balance(lmi._partition(skogestad_mixed_sensitivity()))
     with pytest.raises(lmi.SynthesisError, match="infeasible"):
-        lmi._feasible_rs(part, 1.2, lmi.SynthesisOptions(), {})
+        lmi._controller_matrices(part, 1.2, lmi.SynthesisOptions(), True, None, 1.0, {})
 
 
 def test_unverified_controller_is_refused():
     plant = skogestad_mixed_sensitivity()
-    result = lmi.synthesize(plant)
+    opts = lmi.SynthesisOptions(allow_unstable_controller=True)
+    result = lmi.synthesize(plant, opts)
     with pytest.raises(lmi.SynthesisError, match="closed-loop norm"):
-        lmi._verify(plant, result.controller, result.gamma / 2, 1e-3)
+        lmi._verify(plant, result.controller, result.gamma / 2, opts, None)
     destabilising = ct.ss([], [], [], [[10.0]])
     with pytest.raises(lmi.SynthesisError, match="closed-loop stability"):
-        lmi._verify(plant, destabilising, result.gamma, 1e-3)
+        lmi._verify(plant, destabilising, result.gamma, opts, None)
+    with pytest.raises(lmi.SynthesisError, match="sampled-data stability"):
+        lmi._verify(plant, result.controller, result.gamma, opts, 0.5)
+
+
+def test_unstable_controller_is_refused_unless_allowed():
+    """An unstable controller that stabilises the loop: the plant 1/(s - 1) in the
+    error-feedback form of ``augw`` with K = 3 (s + 2)/(s - 0.5) (closed loop
+    s^2 + 1.5 s + 6.5, stable)."""
+    g = ct.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]])
+    plant = GeneralizedPlant(ct.augw(g, ct.tf(1, 1), ct.tf(1, 1)), nmeas=1, ncon=1)
+    k = ct.ss(ct.tf([3.0, 6.0], [1.0, -0.5]))
+    closed = plant.system.lft(k, nu=1, ny=1)
+    gamma = 2 * ct.norm(closed, p="inf")
+    with pytest.raises(lmi.SynthesisError, match="controller stability"):
+        lmi._verify(plant, k, gamma, lmi.SynthesisOptions(), None)
+    allowed = lmi._verify(plant, k, gamma, lmi.SynthesisOptions(allow_unstable_controller=True),
+                          None)
+    assert np.max(allowed.controller_poles.real) == pytest.approx(0.5)

@@ -16,9 +16,9 @@ def test_leaderboard_has_a_row_per_scenario_and_controller(cli, tmp_path):
     assert set(table["scenario"]) == set(scenario_names())
     failed = table[table["failure"] != ""]
     ok = table[table["failure"] == ""]
-    # the heading-angle H∞ controller diverges on the lane change (docs/control.md)
-    assert ("lane_change", "heading_hinf") in set(zip(failed["scenario"], failed["controller"],
-                                                      strict=True))
+    # the paper's three controllers run on the paper's scenarios
+    paper = failed["controller"].isin(["cubic", "heading_hinf", "proposed_hinf"])
+    assert failed[paper & failed["scenario"].isin(["lane_change", "circle_300"])].empty
     assert all("diverged" in reason for reason in failed["failure"])
     assert (ok["delta_max_deg"].astype(float) > 0).all()
     markdown = (tmp_path / "leaderboard.md").read_text()

@@ -125,10 +125,19 @@ def design(spec: DesignSpec) -> SynthesisResult:
     return synthesize(spec.plant(), options, spec.control_dt)
 
 
+@dataclass(frozen=True)
+class DiscreteDesign:
+    """The design discretised with the Tustin rule, and its anti-windup gain H."""
+
+    system: ct.StateSpace
+    anti_windup: np.ndarray
+
+
 @functools.lru_cache(maxsize=64)
-def _discrete(spec: DesignSpec) -> ct.StateSpace:
-    """The design discretised with the Tustin rule at ``spec.control_dt`` (cached)."""
-    return ct.c2d(design(spec).controller, spec.control_dt, method="tustin")
+def _discrete(spec: DesignSpec) -> DiscreteDesign:
+    """The design at ``spec.control_dt`` (cached: the Riccati solve of H takes ~20 ms)."""
+    system = ct.c2d(design(spec).controller, spec.control_dt, method="tustin")
+    return DiscreteDesign(system, anti_windup_gain(system))
 
 
 def anti_windup_gain(system: ct.StateSpace) -> np.ndarray:
@@ -197,9 +206,9 @@ def _factory(name: str) -> Callable[[ControllerContext], LtiController]:
     def build(context: ControllerContext) -> LtiController:
         options = hinf_options(name, context)
         spec = design_spec(name, context, options)
-        system = _discrete(spec)
-        windup = anti_windup_gain(system) if options.anti_windup else None
-        return LtiController(system, spec.measurements(), name, windup)
+        discrete = _discrete(spec)
+        windup = discrete.anti_windup if options.anti_windup else None
+        return LtiController(discrete.system, spec.measurements(), name, windup)
 
     build.__doc__ = f"Build ``{name}`` for a scenario (design cached)."
     return build

@@ -65,6 +65,8 @@ class SynthesisOptions:
     ``strictly_proper``: try D_K = 0 first (a proper controller only if that fails).
     ``nyquist_disk``: with a sample time T, confine every closed-loop pole to the disk
     |s| <= π/T (the Nyquist frequency), which a controller sampled at T can realise.
+    ``trace_weights``: the reconstruction objectives tried in turn, w trace(X + Y) +
+    ‖B̂‖ + ‖Ĉ‖ for each w (see ``_controller_matrices``).
     ``allow_unstable_controller``: accept a controller with poles in the right half-plane
     (it is still reported as unstable).
     ``minimal_tolerance`` [-]: states of a stable controller whose Hankel singular value
@@ -82,6 +84,7 @@ class SynthesisOptions:
     gain_bound: float = 1e3
     strictly_proper: bool = True
     nyquist_disk: bool = True
+    trace_weights: tuple[float, ...] = (1.0, 0.1, 0.0)
     allow_unstable_controller: bool = False
     minimal_tolerance: float = 1e-4
     tolerance: float = 1e-3
@@ -97,7 +100,8 @@ class SynthesisResult:
     ``controller_poles`` [rad/s] the eigenvalues of the closed loop and of the
     controller. ``sample_time`` [s] is the sample time of the sampled-data check (None:
     not checked) and ``sampled_loop_radius`` [-] the spectral radius of that loop
-    (plant discretised ZOH, controller Tustin). ``solver_status`` maps each SDP stage to
+    (plant discretised ZOH, controller Tustin). ``output_scale`` and ``trace_weight``
+    name the reconstruction candidate that passed. ``solver_status`` maps each SDP stage to
     cvxpy's status; ``timings`` [s] map each stage to its wall time.
     """
 
@@ -108,6 +112,7 @@ class SynthesisResult:
     closed_loop_poles: np.ndarray
     controller_poles: np.ndarray
     output_scale: float
+    trace_weight: float
     sample_time: float | None = None
     sampled_loop_radius: float | None = None
     solver_status: dict[str, str] = field(default_factory=dict)
@@ -173,11 +178,12 @@ def synthesize(
 ) -> SynthesisResult:
     """Minimise γ over Eqs. (12)-(14), build a controller at γ_opt (1 + backoff), verify it.
 
-    The controller is built first at the output scale c = 1/γ_opt (scaled γ ~ 1, where
-    the reconstruction is best conditioned), then at the ladder's scales in order of
-    increasing γ, strictly proper first (``options.strictly_proper``); the first
-    controller that passes verification (``_verify``; with ``sample_time`` [s] also the
-    sampled-data loop) is returned, else the first failure of the last kind tried.
+    Candidates, in order: strictly proper first (``options.strictly_proper``), then each
+    reconstruction objective (``options.trace_weights``), then each output scale: first
+    c = 1/γ_opt (scaled γ ~ 1, where the reconstruction is best conditioned), then the
+    ladder's scales in order of increasing γ. The first controller that passes every
+    check (``_verify``; with ``sample_time`` [s] also the Nyquist disk and the
+    sampled-data loop) is returned, else the failure that got furthest.
     """
     opts = options or SynthesisOptions()
     part = _partition(plant)
@@ -191,40 +197,47 @@ def synthesize(
     failures: list[SynthesisError] = []
     radius = np.pi / sample_time if sample_time and opts.nyquist_disk else None
     scales = [1.0 / gamma_opt] + [solve.scale for solve in ladder]
-    for strictly_proper in (True, False)[0 if opts.strictly_proper else 1 :]:
-        for scale in scales[: opts.reconstruction_attempts]:
-            status = {"gamma_opt": ladder[0].status}
-            start = time.perf_counter()
-            try:
-                omega = _controller_matrices(
-                    _scale_outputs(balanced, scale),
-                    gamma * scale,
-                    opts,
-                    strictly_proper,
-                    radius,
-                    status,
-                )
-                controller = _minimal(_controller(part, part.a.shape[0], omega), opts)
-                timings["reconstruction"] = time.perf_counter() - start
-                start = time.perf_counter()
-                checked = _verify(plant, controller, gamma, opts, sample_time)
-            except SynthesisError as exc:
-                failures.append(exc)
-                continue
-            timings["verification"] = time.perf_counter() - start
-            return SynthesisResult(
-                controller=controller,
-                gamma_opt=gamma_opt,
-                gamma=gamma,
-                closed_loop_hinf_norm=checked.norm,
-                closed_loop_poles=checked.closed_loop_poles,
-                controller_poles=checked.controller_poles,
-                output_scale=scale,
-                sample_time=sample_time,
-                sampled_loop_radius=checked.sampled_loop_radius,
-                solver_status=status,
-                timings=timings,
+    candidates = [
+        (strictly_proper, weight, scale)
+        for strictly_proper in (True, False)[0 if opts.strictly_proper else 1 :]
+        for weight in opts.trace_weights
+        for scale in scales[: opts.reconstruction_attempts]
+    ]
+    for strictly_proper, weight, scale in candidates:
+        status = {"gamma_opt": ladder[0].status}
+        start = time.perf_counter()
+        try:
+            omega = _controller_matrices(
+                _scale_outputs(balanced, scale),
+                gamma * scale,
+                opts,
+                strictly_proper,
+                radius,
+                weight,
+                status,
             )
+            controller = _minimal(_controller(part, part.a.shape[0], omega), opts)
+            timings["reconstruction"] = time.perf_counter() - start
+            start = time.perf_counter()
+            checked = _verify(plant, controller, gamma, opts, sample_time)
+        except SynthesisError as exc:
+            failures.append(exc)
+            continue
+        timings["verification"] = time.perf_counter() - start
+        return SynthesisResult(
+            controller=controller,
+            gamma_opt=gamma_opt,
+            gamma=gamma,
+            closed_loop_hinf_norm=checked.norm,
+            closed_loop_poles=checked.closed_loop_poles,
+            controller_poles=checked.controller_poles,
+            output_scale=scale,
+            trace_weight=weight,
+            sample_time=sample_time,
+            sampled_loop_radius=checked.sampled_loop_radius,
+            solver_status=status,
+            timings=timings,
+        )
     raise _most_telling(failures)
 
 
@@ -387,6 +400,7 @@ def _controller_matrices(
     opts: SynthesisOptions,
     strictly_proper: bool,
     radius: float | None,
+    trace_weight: float,
     status: dict[str, str],
 ) -> np.ndarray:
     """Ω = [[A_K, B_K], [C_K, D_K]] of a full-order controller at level γ (D22 = 0).
@@ -397,9 +411,10 @@ def _controller_matrices(
     + X (A + B2 D_K C2) Y, B̂ = N B_K + X B2 D_K, Ĉ = C_K M' + D_K C2 Y, D̂ = D_K.
     With ``radius`` every closed-loop pole also lies in the disk |s| <= radius
     (Chilali–Gahinet region LMI with the same Lyapunov matrix). Among the solutions
-    (D̂ = 0 when ``strictly_proper``) it takes the one of least trace(X + Y) + ‖B̂‖ +
-    ‖Ĉ‖ (+ ‖D̂‖), with ‖Â‖, ‖B̂‖, ‖Ĉ‖, ‖D̂‖ <= gain_bound and [[Y, I], [I, X]] >=
-    coupling_margin I (spectral norms), and inverts the change of variables.
+    (D̂ = 0 when ``strictly_proper``) it takes the one of least
+    ``trace_weight`` trace(X + Y) + ‖B̂‖ + ‖Ĉ‖ (+ ‖D̂‖), with ‖Â‖, ‖B̂‖, ‖Ĉ‖, ‖D̂‖ <=
+    gain_bound and [[Y, I], [I, X]] >= coupling_margin I (spectral norms), and inverts
+    the change of variables.
     """
     n, nw, nu, nz, ny = part.sizes
     a, b1, b2, c1, c2 = part.a, part.b1, part.b2, part.c1, part.c2
@@ -436,7 +451,7 @@ def _controller_matrices(
         a_cl = cp.bmat([[a @ y_mat + b2 @ c_hat, a_d], [a_hat, x_mat @ a + b_hat @ c2]])
         disk = cp.bmat([[-radius * coupling, a_cl], [a_cl.T, -radius * coupling]])
         constraints.append(_sym(disk) << 0)
-    objective = cp.Minimize(cp.trace(x_mat + y_mat) + sum(gains))
+    objective = cp.Minimize(trace_weight * cp.trace(x_mat + y_mat) + sum(gains))
     solve_status = _solve(cp.Problem(objective, constraints), opts.solver)
     status["controller"] = solve_status
     if x_mat.value is None or y_mat.value is None:
