@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from lkbench.config import Scenario
-from lkbench.control import hinf, plants
+from lkbench.control import hinf, lmi, plants
 from lkbench.registry import ControllerContext
 from lkbench.sim import controller_context
 
@@ -53,7 +53,7 @@ def design_report(name: str, context: ControllerContext) -> dict[str, Any]:
     closed = _lane_closed_loop(context, result.controller, _measured(spec))
     steady_y_cg, steady_psi_e = np.real(ct.dcgain(closed)).ravel()
     peak, peak_frequency = sweep_peak(spec.plant(), result.controller)
-    bound = frequencywise_lower_bound(spec.plant(), SWEEP)
+    bound = lmi.frequencywise_lower_bound(spec.plant(), SWEEP)
     return {
         "controller": name,
         "speed_m_s": context.speed,
@@ -107,25 +107,6 @@ def sweep_peak(plant: plants.GeneralizedPlant, controller: ct.StateSpace) -> tup
     sigma = np.linalg.svd(np.moveaxis(response, -1, 0), compute_uv=False)[:, 0]
     k = int(np.argmax(sigma))
     return float(sigma[k]), float(SWEEP[k])
-
-
-def frequencywise_lower_bound(
-    plant: plants.GeneralizedPlant, omegas: np.ndarray
-) -> np.ndarray:
-    """min over K(jω) of |F_l(P, K)(jω)| at each ω [rad/s]: a lower bound on γ_opt.
-
-    At one frequency F_l(P, K) = P11 + P12 q P21 with q = K (I − P22 K)^-1 free, so the
-    least gain (stability and causality ignored) is the part of P11 that P12 cannot
-    reach: for one disturbance and one control, the residual of P11 projected off P12.
-    """
-    sys = plant.system
-    nz = sys.noutputs - plant.nmeas
-    if sys.ninputs - plant.ncon != 1 or plant.ncon != 1:
-        raise ValueError("the closed form needs one disturbance and one control input")
-    response = np.asarray(sys(1j * omegas)).reshape(sys.noutputs, sys.ninputs, -1)
-    p11, p12 = response[:nz, 0, :], response[:nz, 1, :]
-    reach = np.sum(np.conj(p12) * p11, axis=0) / np.sum(np.abs(p12) ** 2, axis=0)
-    return np.linalg.norm(p11 - p12 * reach, axis=0)
 
 
 def _pairs(values: np.ndarray) -> list[list[float]]:

@@ -131,7 +131,7 @@ def test_frequencywise_bound_is_below_gamma_opt_and_shows_where_it_is_pinned(
     """The proposed optimum is pinned at DC (steady cornering forces ψ_e), the heading one
     is not: its bound peaks near 1 rad/s and is small at DC."""
     omegas = np.logspace(-5, 3, 801)
-    bound = design.frequencywise_lower_bound(lane_plant, omegas)
+    bound = lmi.frequencywise_lower_bound(lane_plant, omegas)
     assert bound.max() <= lane_design.gamma_opt * (1 + 1e-6)
     if lane_plant.nmeas == 2:  # proposed
         assert bound[0] == pytest.approx(lane_design.gamma_opt, rel=1e-3)

@@ -12,18 +12,23 @@ B1'R where B1'S is meant). No rank condition on D12 or D21 is needed, so the sin
 case D21 = 0 of the lane-keeping plants is handled.
 
 The controller (full order, u = K y, positive feedback as in ``StateSpace.lft``) is
-built for γ = γ_opt (1 + backoff) from R, S found at γ_opt (1 + backoff/2) (the gap
-leaves the controller LMI strictly feasible): the closed-loop Lyapunov matrix is
-X = [[S, N], [N', I]] with N N' = S - R^-1, and the controller matrices Ω = [[A_K, B_K],
-[C_K, D_K]] solve the (then affine) bounded-real LMI of the closed loop, with the
-smallest spectral norm. Every controller is verified before it is returned: closed
-loop stable and its H∞ norm, computed independently by python-control (SLICOT AB13DD),
-at most γ (1 + tolerance). Otherwise ``SynthesisError`` names the failed check.
+built for γ = γ_opt (1 + backoff) with the Scherer–Gahinet–Chilali change of variables
+(Scherer, Gahinet & Chilali 1997), in which the bounded-real LMI of the closed loop is
+affine in X, Y and the transformed controller matrices Â, B̂, Ĉ, D̂. Among the
+controllers at that level it picks a strictly proper one (D_K = 0) whose closed-loop
+poles lie within the Nyquist disk |s| <= π/T of the sample time T (Chilali & Gahinet
+1996), with least w trace(X + Y) + ‖B̂‖ + ‖Ĉ‖ under bounds on ‖Â‖, ‖B̂‖, ‖Ĉ‖ and a
+margin on [[Y, I], [I, X]]. Every controller is verified before it is returned:
+controller stable (unless allowed otherwise), closed loop stable, its H∞ norm computed
+independently by python-control (SLICOT AB13DD) at most γ (1 + tolerance), and the
+sampled-data loop (plant ZOH, controller Tustin at T) stable. Otherwise
+``SynthesisError`` names the failed check.
 
 Numerics: states are rescaled by a diagonal similarity (matrix balancing) and the
 performance outputs z by factors c = 1, 0.1, 0.01, ...; the γ-minimisation is solved
-at each and the least γ is γ_opt (a solve at a bad scale fails or stalls high). The
-controller is built at the best scales in turn until one passes verification. See
+at each and the least γ is γ_opt (a solve at a bad scale fails or stalls high), checked
+against a frequency-wise lower bound. The controller is built for each candidate
+(objective weight w, scale) in turn until one passes verification. See
 ``docs/control.md``.
 """
 
@@ -191,7 +196,7 @@ def synthesize(
     balanced = _balance(part)
     start = time.perf_counter()
     ladder = _gamma_ladder(balanced, opts)
-    gamma_opt = ladder[0].gamma
+    gamma_opt = _gamma_opt(ladder, gamma_lower_bound(plant))
     timings = {"gamma_opt": time.perf_counter() - start}
     gamma = gamma_opt * (1.0 + opts.backoff)
     failures: list[SynthesisError] = []
@@ -250,7 +255,7 @@ def _most_telling(failures: list[SynthesisError]) -> SynthesisError:
 def gamma_optimal(plant: GeneralizedPlant, options: SynthesisOptions | None = None) -> float:
     """γ_opt of Eqs. (12)-(14) alone (no controller), in the plant's own units."""
     opts = options or SynthesisOptions()
-    return _gamma_ladder(_balance(_partition(plant)), opts)[0].gamma
+    return _gamma_opt(_gamma_ladder(_balance(_partition(plant)), opts), gamma_lower_bound(plant))
 
 
 def _partition(plant: GeneralizedPlant) -> _Partition:
@@ -333,7 +338,7 @@ def _gamma_ladder(part: _Partition, opts: SynthesisOptions) -> list[_GammaSolve]
     Each solve returns a (numerically) feasible point, so its γ is an upper bound on
     γ_opt up to solver tolerance; a badly scaled solve fails or stalls at a larger γ.
     Solves reported "optimal_inaccurate" can undershoot, so they rank after every
-    "optimal" one. The solves are returned in that order; the first gives γ_opt.
+    "optimal" one. The solves are returned in that order (``_gamma_opt`` picks γ_opt).
     """
     solves = []
     for k in range(opts.scale_decades):
@@ -349,6 +354,57 @@ def _gamma_ladder(part: _Partition, opts: SynthesisOptions) -> list[_GammaSolve]
             "infeasible or too badly scaled",
         )
     return sorted(solves, key=lambda solve: (solve.status != "optimal", solve.gamma))
+
+
+def _gamma_opt(ladder: list[_GammaSolve], floor: float | None) -> float:
+    """γ_opt from the ranked ladder and a lower bound ``floor`` (None: unknown).
+
+    The first (best "optimal") solve, unless inaccurate solves lie within
+    [floor, floor (1 + 1e-3)]: bracketed by a proven lower bound, the least of them is
+    taken. This happens when the optimum is pinned at one frequency (the bound is then
+    tight) and Clarabel reports the well-scaled solves inaccurate, while an "optimal"
+    one at a bad scale stalls high (the proposed design at 5 m/s: 1.85e6 against the
+    bound 1.0722e6).
+    """
+    if floor is not None:
+        bracketed = [s.gamma for s in ladder if floor * (1 - 1e-6) <= s.gamma <= floor * (1 + 1e-3)]
+        if bracketed and min(bracketed) < ladder[0].gamma:
+            return min(bracketed)
+    return ladder[0].gamma
+
+
+BOUND_GRID = np.logspace(-6, 4, 1001)
+"""Frequencies [rad/s] of ``gamma_lower_bound``."""
+
+
+def gamma_lower_bound(plant: GeneralizedPlant) -> float | None:
+    """max over ``BOUND_GRID`` of ``frequencywise_lower_bound`` (None if it does not apply).
+
+    Near ω = 0 the integrators of the lane models make P11 and P12 huge and nearly
+    parallel, so the residual can come out spuriously high there (cancellation): the
+    value can only overstate the bound, which withholds a bracket in ``_gamma_opt``
+    but never grants a wrong one.
+    """
+    if plant.system.ninputs - plant.ncon != 1 or plant.ncon != 1:
+        return None
+    return float(np.max(frequencywise_lower_bound(plant, BOUND_GRID)))
+
+
+def frequencywise_lower_bound(plant: GeneralizedPlant, omegas: np.ndarray) -> np.ndarray:
+    """min over K(jω) of |F_l(P, K)(jω)| at each ω [rad/s]: a lower bound on γ_opt.
+
+    At one frequency F_l(P, K) = P11 + P12 q P21 with q = K (I − P22 K)^-1 free, so the
+    least gain (stability and causality ignored) is the part of P11 that P12 cannot
+    reach: for one disturbance and one control, the residual of P11 projected off P12.
+    """
+    sys = plant.system
+    nz = sys.noutputs - plant.nmeas
+    if sys.ninputs - plant.ncon != 1 or plant.ncon != 1:
+        raise ValueError("the closed form needs one disturbance and one control input")
+    response = np.asarray(sys(1j * omegas)).reshape(sys.noutputs, sys.ninputs, -1)
+    p11, p12 = response[:nz, 0, :], response[:nz, 1, :]
+    reach = np.sum(np.conj(p12) * p11, axis=0) / np.sum(np.abs(p12) ** 2, axis=0)
+    return np.linalg.norm(p11 - p12 * reach, axis=0)
 
 
 def _solve_gamma(part: _Partition, opts: SynthesisOptions) -> tuple[float | None, str]:
