@@ -226,3 +226,14 @@ def test_unstable_controller_is_refused_unless_allowed():
     allowed = lmi._verify(plant, k, gamma, lmi.SynthesisOptions(allow_unstable_controller=True),
                           None)
     assert np.max(allowed.controller_poles.real) == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("speed", [5.0, 22.0])
+def test_proposed_gamma_opt_is_the_dc_value_of_the_forced_yaw_error(vehicle, speed):
+    """Steady cornering forces ψ_e/ρ = L + b − m a u²/(2 C_r l) whatever the controller,
+    so γ_opt = W_ψe(0) |ψ_e/ρ| (at 5 m/s a stalled "optimal" solve gave 1.6x that)."""
+    beta_per_rho = vehicle.b - vehicle.mass * vehicle.a * speed**2 / (
+        2 * vehicle.cornering_stiffness_rear * vehicle.wheelbase)
+    expected = 5e4 * abs(PREVIEW + beta_per_rho)
+    gamma_opt = lmi.gamma_optimal(plants.proposed_plant(vehicle, speed, PREVIEW))
+    assert gamma_opt == pytest.approx(expected, rel=1e-3)
