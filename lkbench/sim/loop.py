@@ -2,9 +2,10 @@
 
 One run is a pure function of (scenario, plant, controller, seed): it returns the
 logged time series; the metrics are computed from it (``lkbench.sim.metrics``).
-Each control period of ``1/rate_hz`` seconds: the sensors read the current state,
-the controller returns a road-wheel angle, the steering limits act on it and the
-plant advances by one period holding that angle. ``ClosedLoop`` is that loop without
+Each control period of ``1/rate_hz`` seconds: the sensors read the current state
+(and report the angle applied over the last period), the controller returns a
+road-wheel angle, the steering limits act on it and the plant advances by one period
+holding that angle. ``ClosedLoop`` is that loop without
 the controller, stepped one period at a time; ``simulate`` drives it with a controller,
 the Gymnasium environment (``lkbench.envs``) with an agent's actions.
 """
@@ -19,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from lkbench.errors import LkbenchError, RunFailed
-from lkbench.interfaces import Measurement, Plant, Pose, VehicleState
+from lkbench.interfaces import Measurement, Plant, Pose, SteeringLimits, VehicleState
 from lkbench.registry import (
     ControllerContext,
     build_controller,
@@ -29,6 +30,7 @@ from lkbench.registry import (
 from lkbench.scenario.config import Scenario
 from lkbench.scenario.sensors import LaneGeometry, Sensors
 from lkbench.sim.steering import SteeringLimiter
+from lkbench.vehicle.params import load_vehicle_params
 
 ProgressCallback = Callable[[int, int], None]
 """Called as progress(steps_done, steps_total)."""
@@ -64,6 +66,25 @@ def resolve_setup(
         plant=plant or spec.plant or default_plant(),
         controller=chosen_controller,
         seed=spec.seed if seed is None else seed,
+    )
+
+
+def controller_context(scenario: Scenario, controller: str) -> ControllerContext:
+    """What the controller named ``controller`` of a run of ``scenario`` is designed from:
+    the nominal vehicle, speed, preview distance, control period, its options and the
+    steering limits."""
+    spec = scenario.spec
+    return ControllerContext(
+        vehicle=load_vehicle_params(scenario.vehicle_file),
+        speed=spec.speed_m_s,
+        preview_distance=spec.control.preview_distance_m,
+        control_dt=scenario.control_dt,
+        options=spec.controllers.get(controller, {}),
+        source=scenario.source,
+        steering=SteeringLimits(
+            math.radians(spec.control.max_steer_deg),
+            math.radians(spec.control.max_steer_rate_deg_s),
+        ),
     )
 
 
@@ -145,23 +166,13 @@ class ClosedLoop:
         self.plant = build_plant(plant, context)
         self.dt = scenario.control_dt
         self.n_steps = max(1, round(spec.duration_s / self.dt))
-        self.limiter = SteeringLimiter(
-            math.radians(spec.control.max_steer_deg),
-            math.radians(spec.control.max_steer_rate_deg_s),
-        )
+        limits = controller_context(scenario, "").steering
+        self.limiter = SteeringLimiter(limits.max_angle, limits.max_rate)
         self.applied = 0.0
 
     def controller_context(self, controller: str) -> ControllerContext:
         """What ``controller`` is built from in this loop."""
-        spec = self.scenario.spec
-        return ControllerContext(
-            vehicle=self.vehicle,
-            speed=spec.speed_m_s,
-            preview_distance=spec.control.preview_distance_m,
-            control_dt=self.dt,
-            options=spec.controllers.get(controller, {}),
-            source=self.scenario.source,
-        )
+        return controller_context(self.scenario, controller)
 
     def reset(self, rng: np.random.Generator) -> Instant:
         """Start a run whose sensor noise is drawn from ``rng``; return its first instant."""
@@ -227,7 +238,7 @@ class ClosedLoop:
 
     def _observe(self, state: VehicleState) -> Instant:
         time = self._k * self.dt
-        measurement = self._sensors.measure(state.pose, state.vx, time)
+        measurement = self._sensors.measure(state.pose, state.vx, time, self.applied)
         return Instant(time, state, measurement, self._lane.geometry(state.pose, time))
 
 

@@ -20,7 +20,7 @@ PROPOSED, HEADING, CUBIC = "proposed_hinf", "heading_hinf", "cubic"
 CONTROLLERS = (CUBIC, HEADING, PROPOSED)
 
 Tables = dict[str, pd.DataFrame]
-"""Table name (``table1`` … ``table4``) to its frame, shaped as ``lkbench.tables`` builds
+"""Table name (``table1`` … ``table4``) to its frame, shaped as ``lkbench.study.tables`` builds
 them: a ``controller`` column, metric columns, and for Tables 3-4 a group column
 (``perturbation`` / ``noise``) with a ``level`` label; optional ``status`` (Tables 1-2) and
 ``<metric>_sd`` with ``seeds`` (means over seeds, Table 4)."""

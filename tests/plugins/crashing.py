@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from lkbench.control.context import ControllerContext
 from lkbench.control.cubic import CubicCurveController
-from lkbench.registry import ControllerContext
 
 
 class CrashOnce(CubicCurveController):
