@@ -27,6 +27,8 @@ PREVIEW = 10.0
 DT = 0.01
 REPO = Path(__file__).resolve().parents[1]
 LONG_CIRCLE = REPO / "tests" / "circle_300_then_straight.toml"
+LANE_STEP = REPO / "tests" / "lane_step_20m.toml"
+"""The lane change as a step of the reference (L = 20 m): it saturates the rate limit."""
 BAND = 0.07
 """Settling band [m] of the scenarios."""
 
@@ -218,7 +220,7 @@ def test_a_rate_saturating_lane_change_settles_with_anti_windup_only():
     runs = {}
     for windup in (True, False):
         scenario = load_scenario(
-            "lane_change", [f"controllers.heading_hinf.anti_windup={str(windup).lower()}"])
+            str(LANE_STEP), [f"controllers.heading_hinf.anti_windup={str(windup).lower()}"])
         result = run_one(scenario, RunSetup("single_track", hinf.HEADING, 0))
         runs[windup] = result
     frame = runs[True].timeseries
@@ -237,6 +239,6 @@ def test_long_circle_then_straight_ends_in_the_band(name):
 
 
 def test_heading_lane_change_settles_on_the_multibody_plant():
-    result = run_one(load_scenario("lane_change"), RunSetup("multibody", hinf.HEADING, 0))
+    result = run_one(load_scenario(str(LANE_STEP)), RunSetup("multibody", hinf.HEADING, 0))
     assert math.isfinite(result.metrics["t_s_s"])
     assert result.metrics["y_e_max_m"] < 0.5
