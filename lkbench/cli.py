@@ -52,10 +52,10 @@ from lkbench.sim.runner import (
     write_comparison,
     write_run,
 )
-from lkbench.study.claims import CLAIM_NOTES
+from lkbench.study.claims import CLAIM_NOTES, FINDINGS
 from lkbench.study.dask_backend import DaskSubmitter
 from lkbench.study.golden import compare, read_golden, tables_to_json, write_golden
-from lkbench.study.report import write_results_doc
+from lkbench.study.report import read_calibration, write_results_doc
 from lkbench.study.reproduce import (
     TABLES,
     Reproduction,
@@ -298,9 +298,12 @@ def reproduce_command(
     start = time.perf_counter()
     outcome = _reproduce_into(cache, out, workers, overrides)
     wall = time.perf_counter() - start
+    calibration_file = out / "tables" / "calibration.csv"
     write_results_doc(outcome.tables, report_file,
                       reproduce_header(outcome, wall, workers or os.cpu_count() or 1),
-                      CLAIM_NOTES)
+                      CLAIM_NOTES,
+                      read_calibration(calibration_file),
+                      FINDINGS)
     if update_golden:
         golden = out / "golden" / "metrics.json"
         write_golden(outcome.tables, golden)

@@ -451,61 +451,68 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
-HEADING_DIVERGED = (
-    "heading_hinf diverges on the multi-body plant, on the lane change and on the circle "
-    "(on the single-track plant on the lane change), so its rows are empty. The paper's "
-    "heading-angle problem has no measurement-noise channel (D21 = 0) and W_βe asks for "
-    "disturbance rejection up to 100 rad/s, so nothing bounds the controller's gain at "
-    "high frequency (the verified design's gain and D_K are in docs/control.md). A step "
-    "of the reference or the curve entry then drives the steering into its angle and rate "
-    "limits, the loop opens and the controller's near-integrator winds up. The paper's "
-    "heading controller steered gently (0.65° in its Table 1): a different reconstruction "
-    "of an equally optimal γ, which the paper does not describe."
+HEADING_INSIDE = (
+    "heading_hinf regulates the target heading β_e (the angle to the lane point at the "
+    "preview point) to zero, so in a steady turn it points the car at that point and the "
+    "CG runs inside the curve by (L²/2 − l_r·L)/R, with l_r the distance of the point on "
+    "the vehicle axis whose velocity is tangent (≈ 0.5 m here): −2.22 m at L = 37 m, "
+    "R = 300 m, as measured. Any design that regulates β_e ends there; the paper's "
+    "+0.23 m cannot come from this measurement at this preview distance."
 )
 
+FINDINGS = (HEADING_INSIDE,)
+"""Measured results beyond the claims that a reader of the tables should know."""
+
 CLAIM_NOTES: dict[str, str] = {
-    "lane_change_steers_most": (
-        "The lane change is a 3.5 m step of the reference, and the kinematic cubic law "
-        "answers it harder than the proposed controller does; the paper's cubic steered 1.2°, "
-        "which needs a much longer preview distance than the 20 m used here (the paper gives "
-        "none)."
+    "lane_change_settles_fastest": (
+        "t_s is read as the time until the CG first comes within the band of the new lane "
+        "(the reading the calibration fits to the paper's cubic row, docs/model.md); on the "
+        "calibrated 28.2 m lane shift with L = 54 m the proposed controller and the cubic "
+        "law reach it within one sample of each other. The proposed design's γ_opt is "
+        "pinned at DC, so its transient depends on the reconstruction (docs/control.md); "
+        "the paper's 1.29 s is not reproduced."
     ),
-    "lane_change_largest_yaw_rate_and_ay": (
-        "Same cause: the cubic-curve run is the more aggressive one here."
-    ),
-    "mass_cubic_steers_more": (
-        "Without sensor noise the multi-body car corners perfectly steadily: the cubic law's "
-        "δ STD is numerical noise (of order 1e-6 deg) without a trend. The paper's 0.015° "
-        "cannot be a steady-state value of a noise-free loop; its model or window must have "
-        "kept some oscillation."
-    ),
-    "stiffness_steering_decreases": (
-        "Without sensor noise the steering of both controllers that ran is steady to below "
-        "the 0.001° floor: the cubic law's δ STD is numerical noise (of order 1e-6 deg), the "
-        "proposed controller's (5e-4 deg) the drift of its slow mode; heading_hinf diverged."
+    "lane_change_smallest_overshoot": (
+        "Both H∞ controllers are designed for the scenario's L = 54 m (fitted to the "
+        "cubic row) with the paper's weights, which penalise the yaw error at the preview "
+        "point, not the offset at the CG during a transient: their largest tracking error "
+        "on the shift is larger than the cubic law's. The paper's preview distance for its "
+        "H∞ rows is unknown; the H∞ rows are predictions here, not fits."
     ),
     "mass_robust_offsets_shrink": (
-        HEADING_DIVERGED + " proposed_hinf: the signed offset moves "
-        "outward with mass: mass added at the CG adds understeer, which pushes the car out, "
-        "and the proposed controller corrects the CG offset only through a slow mode "
-        "(docs/control.md) that does not settle within the steady window. Its nominal offset "
-        "lies just inside the lane, where the paper's lay outside, so the push first shrinks "
-        "|y_e mean| and then grows it."
+        "heading_hinf: its part holds (|y_e mean| falls slightly). proposed_hinf: mass "
+        "added at the CG adds understeer and pushes the car outward; the proposed "
+        "controller corrects the CG offset only through its slow mode (a pole near "
+        "−0.001 rad/s, docs/control.md), so the offset follows the push: from −0.04 m "
+        "inside at nominal to +0.61 m outside at +500 kg. The paper's own numbers do not "
+        "support the claim either (its heading offset rises from +400 to +500 kg)."
+    ),
+    "mass_cubic_steers_more": (
+        "Without sensor noise the car corners steadily: the cubic law's δ STD is the tail "
+        "of the entry transient (1e-4 deg and below), under the 0.001° floor. The paper's "
+        "0.015° cannot be a steady-state value of a noise-free loop; its model or window "
+        "must have kept some oscillation."
+    ),
+    "stiffness_steering_decreases": (
+        "Without sensor noise every controller steers steadily: the δ STD of all three is "
+        "at or below the 0.001° floor (the proposed controller's 4e-4 to 1e-3 deg is the "
+        "drift of its slow mode), so the change is within the noise floor."
     ),
     "stiffness_offsets_grow": (
         "cubic: its offset falls with stiffness, as in the paper's own Table 3 (its text "
-        "says the offsets increase). " + HEADING_DIVERGED + " proposed_hinf: stiffer tires "
-        "reduce understeer and pull the car to the inside; from nominal upwards the "
-        "magnitude of the offset grows as in the paper, but below nominal it passes through "
-        "zero (same cause as for mass)."
+        "says the offsets increase). heading_hinf: its part holds. proposed_hinf: stiffer "
+        "tires reduce understeer and pull the car inward, so its offset passes through zero "
+        "near nominal (same slow-mode cause as for mass)."
     ),
     "noise_leaves_offset": (
-        "It holds for the cubic and the proposed controllers (see the numbers); the heading "
-        "controller diverged, so the claim cannot be checked for it."
-    ),
-    "yaw_noise_raises_steering": (
-        "It holds for the cubic and the proposed controllers; the heading controller "
-        "diverged, so the claim cannot be checked for it."
+        "proposed_hinf holds (≤ 0.01 m); the cubic law shifts by 0.012 m at ±2° of yaw "
+        "noise, just over the tolerance. heading_hinf: its controller passes β_e to δ with "
+        "a high-frequency gain of tens of rad/rad (|K(j100)| in the design table) and yaw "
+        "noise enters β_e one to one, so at ±1–2° the command saturates the 30 °/s rate "
+        "limit most of the time and the applied angle becomes a rate-limited random walk "
+        "(δ STD ≈ 1°, the paper's 0.06–0.11°); its mean offset moves by 0.27 m. "
+        "Reproducing the paper's Table 4 would need a high-frequency gain ≈ 0.1, which the "
+        "paper's weights do not give."
     ),
 }
 """Why a claim is not reproduced or not evaluable, by claim key: the analysis of the

@@ -156,22 +156,39 @@ def write_figures(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path) -> li
 
 
 DESIGN_METRICS = ("gamma_opt", "gamma", "closed_loop_hinf_norm", "controller_order",
-                  "steady_y_cg_per_curvature_m2", "steady_psi_e_per_curvature_m")
+                  "steady_y_cg_per_curvature_m2", "steady_psi_e_per_curvature_m",
+                  "sampled_loop_spectral_radius")
+DESIGN_FLAGS = ("controller_stable", "closed_loop_stable", "sampled_loop_stable")
+"""Written as 1/0, so that the golden check guards them like any metric."""
+DESIGN_SCENARIOS = ("lane_change", "circle_300")
+"""Designs are made for each scenario's speed, preview distance and control rate."""
 JTURN_METRICS = ("yaw_rate_steady_deg_s", "ay_steady_m_s2", "yaw_rate_rise_time_s",
                  "yaw_rate_peak_deg_s")
 
 
 def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
-    """The two H∞ designs on circle_300 (γ_opt, γ, verified norm, ...) and Fig. 6."""
+    """The two H∞ designs of each of ``DESIGN_SCENARIOS`` (γ_opt, γ, verified norm,
+    stability of the controller and of the sampled-data loop, |K(jω)|) and Fig. 6 (on
+    circle_300)."""
     from lkbench.scenario.config import load_scenario
     from lkbench.study import design
 
-    scenario = load_scenario("circle_300", overrides)
     rows = []
-    for name in ("heading_hinf", "proposed_hinf"):
-        report = design.design_report(name, design.scenario_context(scenario, name))
-        rows.append({"controller": name, **{k: report[k] for k in DESIGN_METRICS}})
-    design.write_bode_figure(design.scenario_context(scenario, "proposed_hinf"), figure)
+    for case in DESIGN_SCENARIOS:
+        scenario = load_scenario(case, overrides)
+        for name in ("heading_hinf", "proposed_hinf"):
+            report = design.design_report(name, design.scenario_context(scenario, name))
+            gains = report["controller_gain"]
+            rows.append({
+                "case": case, "controller": name,
+                "preview_distance_m": report["preview_distance_m"],
+                **{k: report[k] for k in DESIGN_METRICS},
+                **{k: float(report[k]) for k in DESIGN_FLAGS},
+                **{f"controller_gain_{w:g}_rad_s": g
+                   for w, g in zip(gains["omega_rad_s"], gains["sigma_max"], strict=True)},
+            })  # fmt: skip
+    design.write_bode_figure(design.scenario_context(load_scenario("circle_300", overrides),
+                                                     "proposed_hinf"), figure)
     return pd.DataFrame(rows)
 
 
