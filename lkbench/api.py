@@ -17,7 +17,13 @@ import pandas as pd
 import tomli_w
 
 from lkbench.errors import LkbenchError
-from lkbench.registry import CONTROLLERS, default_plant, unknown_controller, unknown_plant
+from lkbench.registry import (
+    CONTROLLERS,
+    check_plugin_allowed,
+    default_plant,
+    unknown_controller,
+    unknown_plant,
+)
 from lkbench.scenario.config import Scenario
 from lkbench.scenario.config import load_scenario as _load_scenario
 from lkbench.sim.loop import resolve_setup
@@ -62,6 +68,7 @@ def run(
     overrides: Overrides | None = None,
     seed: int | None = None,
     out: str | os.PathLike[str] | None = None,
+    allow_plugins: bool = False,
 ) -> RunResult:
     """Run one controller on one scenario in closed loop.
 
@@ -82,6 +89,9 @@ def run(
     out : path-like, optional
         If given, the run directory ``out/<scenario>/<plant>/<controller>/`` is written
         as ``lkbench run`` writes it.
+    allow_plugins : bool
+        Let the scenario file name a plugin controller (``controller = "module:Class"``);
+        a ``controller`` argument needs no permission (as ``--allow-plugins``).
 
     Returns
     -------
@@ -109,6 +119,8 @@ def run(
         loaded = scenario
     else:
         loaded = load_scenario(scenario, overrides)
+    if controller is None and loaded.spec.controller is not None:
+        check_plugin_allowed(loaded.spec.controller, loaded.source, "controller", allow_plugins)
     setup = resolve_setup(loaded, controller, plant, seed)
     problem = unknown_plant(setup.plant) or unknown_controller(setup.controller)
     if problem:
@@ -147,6 +159,7 @@ def sweep(
     out: str | os.PathLike[str] = "runs",
     overrides: Overrides | None = None,
     scheduler: str | None = None,
+    allow_plugins: bool = False,
 ) -> SweepResult:
     """Run every point of a sweep file in parallel (resumable, as ``lkbench sweep``).
 
@@ -162,6 +175,10 @@ def sweep(
         Dotted scenario keys set in every run.
     scheduler : str, optional
         Address of a ``dask.distributed`` scheduler (``tcp://HOST:PORT``) to run on.
+    allow_plugins : bool
+        Let the sweep file name plugin controllers (``module:Class``), as
+        ``--allow-plugins``. They are imported by the runs: one that fails to import is
+        a failed run.
 
     Returns
     -------
@@ -169,9 +186,11 @@ def sweep(
         The aggregate table and the counts.
     """
     loaded = load_sweep(str(sweep_file), list(CONTROLLERS), _override_strings(overrides))
+    for name in loaded.spec.controllers or ():
+        check_plugin_allowed(name, loaded.source, "controllers", allow_plugins)
     for run_ in loaded.runs:
         problem = unknown_plant(run_.plant or default_plant()) or unknown_controller(
-            run_.controller)
+            run_.controller, import_plugin=False)
         if problem:
             raise LkbenchError(problem)
     submitter = None

@@ -26,6 +26,8 @@ from lkbench.errors import LkbenchError, RunFailed
 from lkbench.registry import (
     CONTROLLERS,
     PLANTS,
+    PLUGINS_ENV,
+    check_plugin_allowed,
     default_plant,
     unknown_controller,
     unknown_plant,
@@ -56,6 +58,18 @@ app = typer.Typer(
 )
 stdout = Console(width=None if sys.stdout.isatty() else 160)  # pipes: room for wide tables
 stderr = Console(stderr=True)
+
+AllowPlugins = Annotated[
+    bool,
+    typer.Option("--allow-plugins",
+                 help=f"import plugin code (MODULE:ATTRIBUTE) named in files (or {PLUGINS_ENV}=1)"),
+]
+
+
+def _allow_plugins(allowed: bool) -> None:
+    """``--allow-plugins``: for this process and the workers it starts."""
+    if allowed:
+        os.environ[PLUGINS_ENV] = "1"
 
 
 def _print_version(value: bool) -> None:
@@ -146,10 +160,14 @@ def run(
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
+    allow_plugins: AllowPlugins = False,
 ) -> None:
     """Run a scenario in closed loop and write DIR/<scenario>/<plant>/<controller>/ (and
     DIR/<scenario>/<plant>/comparison.png when several controllers run)."""
+    _allow_plugins(allow_plugins)
     loaded = load_scenario(scenario, overrides)
+    if not controller and loaded.spec.controller:  # named by the file, not by the user
+        check_plugin_allowed(loaded.spec.controller, loaded.source, "controller")
     explicit = controller or ([loaded.spec.controller] if loaded.spec.controller else [])
     names = explicit or sorted(CONTROLLERS)
     setups = [resolve_setup(loaded, name, plant, seed) for name in names]
@@ -194,8 +212,8 @@ def run(
             stdout.print(f"failed: {failure}", markup=False, highlight=False, soft_wrap=True)
 
 
-def _check_names(plant: str, controller: str) -> None:
-    problem = unknown_plant(plant) or unknown_controller(controller)
+def _check_names(plant: str, controller: str, import_plugin: bool = True) -> None:
+    problem = unknown_plant(plant) or unknown_controller(controller, import_plugin)
     if problem:
         raise LkbenchError(problem)
 
@@ -211,11 +229,15 @@ def sweep(
         str | None,
         typer.Option(help="run on a dask.distributed cluster at this address (tcp://HOST:PORT)"),
     ] = None,
+    allow_plugins: AllowPlugins = False,
 ) -> None:
     """Run every point of a sweep in parallel; resumes where an earlier invocation stopped."""
+    _allow_plugins(allow_plugins)
     loaded = load_sweep(file, sorted(CONTROLLERS))
-    for run_ in loaded.runs:
-        _check_names(run_.plant or default_plant(), run_.controller)
+    for name in loaded.spec.controllers or ():
+        check_plugin_allowed(name, loaded.source, "controllers")
+    for run_ in loaded.runs:  # plugins are imported by the runs, each its own failure
+        _check_names(run_.plant or default_plant(), run_.controller, import_plugin=False)
     submitter = DaskSubmitter(scheduler) if scheduler else None
     progress = LazyProgress()
     callback = progress.task(f"sweep {loaded.name}")
@@ -362,11 +384,13 @@ def maneuver_command(
         list[str] | None, typer.Option(help="run only the models on this plant (repeatable)")
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
+    allow_plugins: AllowPlugins = False,
 ) -> None:
     """A standard test procedure (ISO 7401, ISO 4138, sine with dwell) on its models:
     DIR/<name>/{summary.json, CSVs, figures}."""
     from lkbench.maneuvers.procedure import flat_metrics, run_maneuver
 
+    _allow_plugins(allow_plugins)
     target = out / Path(name).stem
     summary = run_maneuver(name, target, plant)
     metrics = flat_metrics(summary)

@@ -14,15 +14,16 @@ from __future__ import annotations
 import importlib
 import inspect
 import os
-import sys
+import re
 import warnings
 from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
 from lkbench.control.context import ControllerContext
-from lkbench.errors import LkbenchError
+from lkbench.errors import ConfigError, LkbenchError
 from lkbench.interfaces import Controller, Plant
+from lkbench.user_code import guarded
 from lkbench.vehicle.context import PlantContext
 
 __all__ = [
@@ -30,16 +31,20 @@ __all__ = [
     "CONTROLLER_TITLES",
     "PLANTS",
     "PLANT_PREFERENCE",
+    "PLUGINS_ENV",
     "ControllerContext",
     "ControllerFactory",
     "PlantContext",
     "PlantFactory",
     "build_controller",
     "build_plant",
+    "check_plugin_allowed",
     "controller_factory",
     "default_plant",
     "display_name",
+    "is_plugin",
     "load_plugin",
+    "missing_methods",
     "plant_factory",
     "register_controller",
     "register_plant",
@@ -217,14 +222,35 @@ def build_plant(name: str, context: PlantContext) -> Plant:
     return _checked(plant_factory(name)(context), "plant", name, _PLANT_METHODS)
 
 
+PLUGINS_ENV = "LKBENCH_ALLOW_PLUGINS"
+"""Set to 1 to let files (scenario, sweep, manoeuvre) name plugin code (``--allow-plugins``)."""
+_PLUGIN = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*$")
+
+
+def is_plugin(name: str) -> bool:
+    """A controller given as ``module:attribute`` (code to import), not by a registered name."""
+    return ":" in name
+
+
+def check_plugin_allowed(name: str, source: str, key: str, allowed: bool = False) -> None:
+    """Refuse a plugin named by a file unless the user opted in.
+
+    Code named in a data file is imported only with ``allowed`` (``--allow-plugins``,
+    ``allow_plugins=True``) or the environment variable ``LKBENCH_ALLOW_PLUGINS=1``;
+    a registered name (built in, entry point, :func:`register_controller`) needs neither.
+    """
+    if is_plugin(name) and not (allowed or os.environ.get(PLUGINS_ENV) == "1"):
+        raise ConfigError(source, key, f"{name!r} names code to import; lkbench imports code "
+                          f"named in a file only with --allow-plugins (or {PLUGINS_ENV}=1)")
+
+
 def load_plugin(spec: str) -> ControllerFactory:
     """Import ``module:attribute``; errors name the plugin and what is missing.
 
-    Like ``python -m``, the current directory is searched first. A class is checked for
-    the ``Controller`` methods here, before any run.
+    The module is found on ``sys.path`` as it is (an installed package, or PYTHONPATH);
+    lkbench does not add the current directory. A class is checked for the
+    ``Controller`` methods here, before any run.
     """
-    if os.getcwd() not in sys.path:
-        sys.path.insert(0, os.getcwd())
     factory: ControllerFactory = _import_attribute(spec, "controller plugin")
     if inspect.isclass(factory):
         _check_methods(factory, "controller", spec, _CONTROLLER_METHODS)
@@ -238,43 +264,56 @@ def unknown_plant(name: str) -> str | None:
     return f"unknown plant {name!r} (known: {', '.join(PLANTS)})"
 
 
-def unknown_controller(name: str) -> str | None:
-    """The one-line reason ``name`` is not a controller (registered, or a plugin that
-    imports), or None if it is one."""
-    if is_known_controller(name):
-        return None
-    return f"unknown controller {name!r} (known: {', '.join(CONTROLLERS)})"
-
-
-def is_known_controller(name: str) -> bool:
-    """Registered, or a plugin that imports."""
-    if ":" not in name:
-        return name in CONTROLLERS
-    load_plugin(name)
-    return True
+def unknown_controller(name: str, import_plugin: bool = True) -> str | None:
+    """The one-line reason ``name`` is not a controller, or None if it is one: a registered
+    name, or a plugin ``module:attribute`` that imports (with ``import_plugin``; else one
+    that is spelled as one: a sweep imports its plugins in its runs, not before)."""
+    if not is_plugin(name):
+        if name in CONTROLLERS:
+            return None
+        return f"unknown controller {name!r} (known: {', '.join(CONTROLLERS)})"
+    if import_plugin:
+        load_plugin(name)
+    elif not _PLUGIN.match(name):
+        return f"controller plugin {name!r}: expected MODULE:ATTRIBUTE"
+    return None
 
 
 def _import_attribute(spec: str, kind: str) -> Any:
     module_name, _, attribute = spec.partition(":")
     if not module_name or not attribute:
         raise LkbenchError(f"{kind} {spec!r}: expected MODULE:ATTRIBUTE")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise LkbenchError(f"{kind} {spec!r}: cannot import {module_name!r} ({exc})") from None
-    factory = getattr(module, attribute, None)
+    with guarded(f"{kind} {spec!r}: cannot import {module_name!r}: it"):
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name is None or not f"{module_name}.".startswith(f"{exc.name}."):
+                raise  # the module is there; something it imports is not
+            raise LkbenchError(
+                f"{kind} {spec!r}: cannot import {module_name!r}: no module {exc.name!r} on "
+                "the Python path (lkbench does not look in the current directory: install "
+                "the module or set PYTHONPATH)") from None
+    with guarded(f"{kind} {spec!r}: reading {attribute!r}"):
+        factory = getattr(module, attribute, None)
     if not callable(factory):
         raise LkbenchError(f"{kind} {spec!r}: {module_name!r} has no callable {attribute!r}")
     return factory
 
 
-def _check_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) -> None:
+def missing_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) -> str | None:
+    """The one-line reason ``obj`` lacks one of ``methods``, or None if it has them all."""
     missing = [m for m in methods if not callable(getattr(obj, m, None))]
-    if missing:
-        needed = ", ".join(f"{m}()" for m in methods)
-        absent = ", ".join(f"{m}()" for m in missing)
-        raise LkbenchError(f"{kind} {name!r} has no method {absent} "
-                           f"(a {kind} needs {needed})")
+    if not missing:
+        return None
+    needed = ", ".join(f"{m}()" for m in methods)
+    absent = ", ".join(f"{m}()" for m in missing)
+    return f"{kind} {name!r} has no method {absent} (a {kind} needs {needed})"
+
+
+def _check_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) -> None:
+    problem = missing_methods(obj, kind, name, methods)
+    if problem:
+        raise LkbenchError(problem)
 
 
 def _checked(obj: Any, kind: str, name: str, methods: tuple[str, ...]) -> Any:

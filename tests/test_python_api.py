@@ -41,7 +41,7 @@ def test_run_matches_the_cli(cli, tmp_path):
 def test_bad_input_raises_one_line_errors():
     with pytest.raises(LkbenchError, match="unknown controller 'nope'"):
         lkbench.run("lane_change", controller="nope", plant="single_track")
-    with pytest.raises(LkbenchError, match="noise.yaw_deg"):
+    with pytest.raises(LkbenchError, match=r"noise\.yaw_deg"):
         lkbench.load_scenario("lane_change", {"noise.yaw_deg": "loud"})
 
 
@@ -93,7 +93,7 @@ def test_a_plugin_class_without_update_is_refused_when_it_loads(cli, tmp_path, m
     (tmp_path / "half_plugin.py").write_text(
         "class Half:\n    def __init__(self, context):\n        pass\n"
         "    def reset(self):\n        pass\n")
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))  # PYTHONPATH: lkbench does not look in the cwd
     result = cli("run", "lane_change", "--plant", "single_track", "-c", "half_plugin:Half",
                  "--out", str(tmp_path / "out"))
     assert result.code == 2

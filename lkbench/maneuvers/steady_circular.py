@@ -39,7 +39,7 @@ from lkbench.maneuvers.procedure import (
     failure_context,
     register_procedure,
 )
-from lkbench.registry import unknown_controller
+from lkbench.registry import check_plugin_allowed, unknown_controller
 from lkbench.results import json_safe
 from lkbench.scenario.config import Scenario, scenario_from_dict
 from lkbench.sim.loop import RunSetup, simulate
@@ -74,7 +74,9 @@ class SteadyCircularSpec(ProcedureSpec):
 
 
 def check_controller(spec: SteadyCircularSpec, source: str) -> None:
-    """The driver is a registered controller or an importable plugin."""
+    """The driver is a registered controller or an importable plugin (that the user let
+    files name: ``check_plugin_allowed``)."""
+    check_plugin_allowed(spec.controller, source, "controller")
     problem = unknown_controller(spec.controller)
     if problem:
         raise ConfigError(source, "controller", problem)

@@ -186,6 +186,10 @@ class ScenarioSpec(StrictModel):
             raise ValueError("duration_s is shorter than one control period")
         if (self.road is None) == (self.double_lane_change is None):
             raise ValueError("give exactly one of [road] and [double_lane_change]")
+        if self.lane_step is not None and self.lane_step.time_s >= self.duration_s:
+            raise ValueError(f"lane_step.time_s: must be less than duration_s = "
+                             f"{self.duration_s:g} s (got {self.lane_step.time_s:g}): "
+                             "the step would fall after the run")
         return self
 
 

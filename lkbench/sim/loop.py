@@ -20,12 +20,11 @@ from lkbench.errors import LkbenchError, RunFailed
 from lkbench.interfaces import Plant, Pose, VehicleState
 from lkbench.registry import (
     ControllerContext,
-    build_controller,
-    build_plant,
     default_plant,
 )
 from lkbench.scenario.config import Scenario
 from lkbench.scenario.sensors import Sensors
+from lkbench.sim import guard
 from lkbench.sim.steering import SteeringLimiter
 
 ProgressCallback = Callable[[int, int], None]
@@ -78,9 +77,9 @@ def simulate(
     spec = scenario.spec
     context = scenario.plant_context(setup.plant)
     nominal = context.vehicle
-    plant = build_plant(setup.plant, context)
+    plant = guard.build_plant(setup.plant, context)
     dt = scenario.control_dt
-    controller = build_controller(
+    controller = guard.build_controller(
         setup.controller,
         ControllerContext(
             vehicle=nominal,
@@ -114,8 +113,6 @@ def simulate(
         t = k * dt
         measurement = sensors.measure(state.pose, state.vx, t)
         command = controller.update(measurement, dt)
-        if not math.isfinite(command):
-            raise RunFailed(f"controller {setup.controller!r} returned {command} at t={t:.3f} s")
         geometry = lane.geometry(state.pose, t)
         if abs(geometry.offset) > spec.max_lane_offset_m:
             raise RunFailed(f"{scenario.name}: {setup.controller} on {setup.plant} diverged: "

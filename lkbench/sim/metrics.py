@@ -71,20 +71,30 @@ def compute_metrics(frame: pd.DataFrame, settings: MetricSettings) -> dict[str, 
 
     event = _event_time(frame, settings)
     if event is not None:
-        after = t >= event
-        target = 0.0 if settings.lane_step_time is not None else steady_mean
-        metrics["t_s_s"] = settling_time(t[after], offset[after], target, settings.settling_band)
-        if settings.lane_step_time is not None:
-            beyond = math.copysign(1.0, settings.lane_step_offset) * offset[after]
-            metrics["y_e_max_m"] = max(0.0, float(np.max(beyond)))
-        else:
-            metrics["y_e_max_m"] = float(np.max(np.abs(offset[after])))
+        metrics.update(_after_event(t >= event, t, offset, steady_mean, settings))
     ordered = {name: metrics[name] for name in (*TRACKING_METRICS, *STEADY_METRICS)
                if name in metrics}
     if settings.gates and settings.footprint is not None:
         ordered["steering_wheel_max_deg"] = settings.steering_ratio * metrics["delta_max_deg"]
         ordered.update(gate_metrics(frame, settings.gates, settings.footprint))
     return ordered
+
+
+def _after_event(
+    after: np.ndarray, t: np.ndarray, offset: np.ndarray, steady_mean: float,
+    settings: MetricSettings,
+) -> dict[str, float]:
+    """``t_s_s`` and ``y_e_max_m`` over the samples ``after`` the event; NaN if there are
+    none (the event lies after the last sample: there is nothing to judge)."""
+    if not after.any():
+        return {"t_s_s": math.nan, "y_e_max_m": math.nan}
+    step = settings.lane_step_time is not None
+    target = 0.0 if step else steady_mean
+    settling = settling_time(t[after], offset[after], target, settings.settling_band)
+    if step:
+        beyond = math.copysign(1.0, settings.lane_step_offset) * offset[after]
+        return {"t_s_s": settling, "y_e_max_m": max(0.0, float(np.max(beyond)))}
+    return {"t_s_s": settling, "y_e_max_m": float(np.max(np.abs(offset[after])))}
 
 
 def settling_time(t: np.ndarray, signal: np.ndarray, target: float, band: float) -> float:

@@ -1,0 +1,120 @@
+"""The plant and the controller of a run, behind guards: a failure of either is the run's.
+
+``build_controller`` / ``build_plant`` build through the registry and wrap the result.
+Every call into it (the factory, ``reset``, ``update``, ``step``) runs under
+:class:`lkbench.user_code.guarded`: an exception, ``SystemExit`` or ``KeyboardInterrupt``
+raised inside becomes ``RunFailed`` with a one-line reason; so does a return value of
+the wrong kind: a command that is not a finite real number (None, a string, an array,
+a complex number, NaN), a state that is not a ``VehicleState`` of real numbers. An
+``LkbenchError`` (bad input, e.g. a plugin's ``ConfigError``) passes unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+from numbers import Real
+from typing import Any
+
+from lkbench import registry
+from lkbench.errors import RunFailed
+from lkbench.interfaces import Measurement, Pose, VehicleState
+from lkbench.registry import ControllerContext, PlantContext
+from lkbench.user_code import guarded
+
+_STATE_FIELDS = tuple(f.name for f in fields(VehicleState) if f.name != "extra")
+
+
+def _real(value: object) -> bool:
+    return isinstance(value, Real) and not isinstance(value, bool)
+
+
+def _kind(value: object) -> str:
+    return f"{value!r:.60}" if isinstance(value, (str, complex)) else type(value).__name__
+
+
+class GuardedController:
+    """A controller whose every call is guarded; ``update`` returns a finite float [rad]."""
+
+    def __init__(self, name: str, inner: Any) -> None:
+        self.name = name
+        self.inner = inner
+
+    def reset(self) -> None:
+        with guarded(f"controller {self.name!r}: reset()", RunFailed):
+            self.inner.reset()
+
+    def update(self, measurement: Measurement, dt: float) -> float:
+        what = f"controller {self.name!r}: update() at t={measurement.time:.3f} s"
+        with guarded(what, RunFailed):
+            command = self.inner.update(measurement, dt)
+        if not _real(command):
+            raise RunFailed(f"{what} returned {_kind(command)}, not a real number [rad]")
+        value = float(command)
+        if not math.isfinite(value):
+            raise RunFailed(f"{what} returned {value}")
+        return value
+
+
+class GuardedPlant:
+    """A plant whose every call is guarded and whose states are checked for their type.
+
+    Other attributes (e.g. ``qpos`` of the multi-body plant) are the plant's own.
+    """
+
+    def __init__(self, name: str, inner: Any) -> None:
+        self.name = name
+        self.inner = inner
+
+    def __getattr__(self, attribute: str) -> Any:
+        return getattr(self.inner, attribute)
+
+    def reset(self, pose: Pose, speed: float) -> VehicleState:
+        what = f"plant {self.name!r}: reset()"
+        with guarded(what, RunFailed):
+            state = self.inner.reset(pose, speed)
+        return _checked_state(state, what, finite=True)
+
+    def step(self, delta: float, dt: float) -> VehicleState:
+        what = f"plant {self.name!r}: step()"
+        with guarded(what, RunFailed):
+            state = self.inner.step(delta, dt)
+        return _checked_state(state, what, finite=False)
+
+
+def _checked_state(state: object, what: str, finite: bool) -> VehicleState:
+    """``state`` if it is a VehicleState of real numbers (and, with ``finite``, finite ones);
+    non-finite states of ``step`` are left to the loop, which reports a divergence."""
+    if not isinstance(state, VehicleState):
+        raise RunFailed(f"{what} returned {_kind(state)}, not a VehicleState")
+    for name in _STATE_FIELDS:
+        value = getattr(state, name)
+        if not _real(value):
+            raise RunFailed(f"{what} returned {name} = {_kind(value)}, not a real number")
+        if finite and not math.isfinite(value):
+            raise RunFailed(f"{what} returned {name} = {value}")
+    return state
+
+
+def _built(factory: Any, context: object, kind: str, name: str, methods: tuple[str, ...]) -> Any:
+    with guarded(f"{kind} {name!r}: building it", RunFailed):
+        inner = factory(context)
+    problem = registry.missing_methods(inner, kind, name, methods)
+    if problem:
+        raise RunFailed(problem)
+    return inner
+
+
+def build_controller(name: str, context: ControllerContext) -> GuardedController:
+    """The controller ``name`` for ``context``, guarded. An unknown name or a plugin that
+    does not import is bad input (``LkbenchError``); a factory that fails or builds no
+    controller is the run's failure."""
+    factory = registry.controller_factory(name)
+    return GuardedController(name, _built(factory, context, "controller", name,
+                                          registry.CONTROLLERS.methods))
+
+
+def build_plant(name: str, context: PlantContext) -> GuardedPlant:
+    """The plant ``name`` for ``context``, guarded (as :func:`build_controller`)."""
+    factory = registry.plant_factory(name)
+    return GuardedPlant(name, _built(factory, context, "plant", name, registry.PLANTS.methods))

@@ -1,0 +1,5 @@
+"""A plugin module that calls sys.exit(0) while it is imported."""
+
+import sys
+
+sys.exit(0)
