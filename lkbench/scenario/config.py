@@ -22,7 +22,14 @@ from lkbench.errors import ConfigError, LkbenchError
 from lkbench.scenario.double_lane_change import DoubleLaneChange, layout
 from lkbench.scenario.road import Arc, Clothoid, Line, Road, RoadPoint, Segment, Shift, chain
 from lkbench.scenario.sensors import LaneReference
-from lkbench.validation import StrictModel, read_toml, tomllib, validate
+from lkbench.validation import (
+    MAX_DEPTH,
+    StrictModel,
+    nesting_depth,
+    read_toml,
+    tomllib,
+    validate,
+)
 from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.footprint import load_footprint
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
@@ -309,16 +316,22 @@ def parse_override(text: str) -> tuple[KeyPath, Any]:
     The value is read as TOML; if it is not valid TOML it is taken as a plain string.
     """
     key, sep, raw = text.partition("=")
+    shown = text if len(text) <= 80 else text[:77] + "..."
     if not sep or not key.strip():
-        raise ConfigError("--set", text, "expected KEY.SUB=VALUE")
+        raise ConfigError("--set", shown, "expected KEY.SUB=VALUE")
     for candidate in (f"{key} = {raw.strip()}", f"{key} = {json.dumps(raw.strip())}"):
         try:
-            parsed = leaves(tomllib.loads(candidate))
+            data = tomllib.loads(candidate)
         except tomllib.TOMLDecodeError:
             continue
+        except RecursionError:
+            data = None
+        if data is None or nesting_depth(data) > MAX_DEPTH:
+            raise ConfigError("--set", shown, f"nested deeper than {MAX_DEPTH} levels")
+        parsed = leaves(data)
         if len(parsed) == 1:
             return next(iter(parsed.items()))
-    raise ConfigError("--set", text, "expected KEY.SUB=VALUE")
+    raise ConfigError("--set", shown, "expected KEY.SUB=VALUE")
 
 
 def assign(data: dict[str, Any], path: KeyPath, value: Any, source: str = "--set") -> None:

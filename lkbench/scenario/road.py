@@ -5,6 +5,11 @@ counter-clockwise from X. Curvature [1/m] is positive for a left turn. Lateral o
 are signed positive to the *left* of the centre line, looking along increasing arc
 length s. Beyond its ends the road continues as straight lines, so a preview point
 past the last segment is still defined.
+
+Projection (the foot of a point on the centre line) is global: the nearest point of the
+whole road. A moving point is followed with :class:`RoadTracker` instead, which searches
+only near the last foot: on a road that crosses itself, or runs close past itself, the
+tracked foot stays on the branch the point is on.
 """
 
 from __future__ import annotations
@@ -18,6 +23,14 @@ import numpy as np
 from scipy.special import ellipeinc
 
 TWO_PI = 2.0 * math.pi
+TRACK_MARGIN_M = 5.0
+"""Stations a tracked foot may move beyond ``TRACK_GAIN`` times the distance its point
+moved [m]: more than sensor noise and rounding, far less than any loop of a road."""
+TRACK_GAIN = 2.0
+"""A foot moves by the distance its point moves times R / (R - d) (R radius of
+curvature, d offset towards its centre): at most 2 while d <= R / 2."""
+Window = tuple[float, float]
+"""Stations [m] (first, last) a projection may return."""
 
 
 def wrap_angle(angle: float) -> float:
@@ -60,7 +73,19 @@ class Segment(Protocol):
 
     def at(self, s_local: float) -> RoadPoint: ...
 
-    def project(self, x: float, y: float, s_hint: float | None) -> Projection: ...
+    def project(
+        self, x: float, y: float, s_hint: float | None, window: Window | None = None
+    ) -> Projection:
+        """Nearest point to (x, y) of the piece, at stations inside ``window`` if given."""
+        ...
+
+
+def _clamp(s_local: float, length: float, start: float, window: Window | None) -> float:
+    """``s_local`` within [0, length] and, if given, within ``window`` (global stations)."""
+    s_local = min(max(s_local, 0.0), length)
+    if window is not None:
+        s_local = min(max(s_local, window[0] - start), window[1] - start)
+    return s_local
 
 
 def _offset_from(point: RoadPoint, x: float, y: float) -> float:
@@ -85,10 +110,12 @@ class Line:
             0.0,
         )
 
-    def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
+    def project(
+        self, x: float, y: float, s_hint: float | None = None, window: Window | None = None
+    ) -> Projection:
         h = self.start.heading
         along = (x - self.start.x) * math.cos(h) + (y - self.start.y) * math.sin(h)
-        foot = self.at(min(max(along, 0.0), self.length))
+        foot = self.at(_clamp(along, self.length, self.start.s, window))
         return Projection(foot, _offset_from(foot, x, y))
 
 
@@ -113,7 +140,9 @@ class Arc:
             self.start.s + s_local, cx + math.sin(h) / k, cy - math.cos(h) / k, h, k
         )
 
-    def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
+    def project(
+        self, x: float, y: float, s_hint: float | None = None, window: Window | None = None
+    ) -> Projection:
         k = self.curvature
         cx, cy = self.centre
         sign = math.copysign(1.0, k)
@@ -127,7 +156,7 @@ class Arc:
             s_local += circumference * round((target - s_local) / circumference)
         elif s_local > self.length and s_local - self.length > circumference - s_local:
             s_local -= circumference
-        foot = self.at(min(max(s_local, 0.0), self.length))
+        foot = self.at(_clamp(s_local, self.length, self.start.s, window))
         return Projection(foot, _offset_from(foot, x, y))
 
 
@@ -169,8 +198,14 @@ class Clothoid:
             self.curvature_start + rate * s_local,
         )
 
-    def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
-        i = int(np.argmin((self._x - x) ** 2 + (self._y - y) ** 2))
+    def project(
+        self, x: float, y: float, s_hint: float | None = None, window: Window | None = None
+    ) -> Projection:
+        first, last = 0, len(self._s)
+        if window is not None:  # grid points inside the window (and the ones around it)
+            first = max(int(np.searchsorted(self._s, window[0] - self.start.s)) - 1, 0)
+            last = min(int(np.searchsorted(self._s, window[1] - self.start.s)) + 1, last)
+        i = first + int(np.argmin((self._x[first:last] - x) ** 2 + (self._y[first:last] - y) ** 2))
         best: Projection | None = None
         for j in (i - 1, i):
             if j < 0 or j + 1 >= len(self._s):
@@ -178,7 +213,7 @@ class Clothoid:
             dx, dy = self._x[j + 1] - self._x[j], self._y[j + 1] - self._y[j]
             frac = ((x - self._x[j]) * dx + (y - self._y[j]) * dy) / (dx * dx + dy * dy)
             s_local = self._s[j] + min(max(frac, 0.0), 1.0) * (self._s[j + 1] - self._s[j])
-            foot = self.at(float(s_local))
+            foot = self.at(_clamp(float(s_local), self.length, self.start.s, window))
             candidate = Projection(foot, _offset_from(foot, x, y))
             if best is None or _distance(candidate, x, y) < _distance(best, x, y):
                 best = candidate
@@ -252,13 +287,17 @@ class Shift:
     def at(self, s_local: float) -> RoadPoint:
         return self._point(self._xi_at(s_local), s_local)
 
-    def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
+    def project(
+        self, x: float, y: float, s_hint: float | None = None, window: Window | None = None
+    ) -> Projection:
         h = self.start.heading
         dx, dy = x - self.start.x, y - self.start.y
         xi_p = dx * math.cos(h) + dy * math.sin(h)
         eta_p = -dx * math.sin(h) + dy * math.cos(h)
         xi = self._foot(xi_p, eta_p)
-        foot = self._point(xi, self._arc_length(xi))
+        s_local = self._arc_length(xi)
+        inside = _clamp(s_local, self.length, self.start.s, window)
+        foot = self._point(xi, s_local) if inside == s_local else self.at(inside)
         return Projection(foot, _offset_from(foot, x, y))
 
     def _foot(self, xi_p: float, eta_p: float) -> float:
@@ -326,8 +365,10 @@ class Road:
         seg = self.segments[i]
         return seg.at(min(s - seg.start.s, seg.length))
 
-    def project(self, x: float, y: float, s_hint: float | None = None) -> Projection:
-        """Nearest centre-line point to (x, y) [m].
+    def project(
+        self, x: float, y: float, s_hint: float | None = None, window: Window | None = None
+    ) -> Projection:
+        """Nearest centre-line point to (x, y) [m], among the stations in ``window`` if given.
 
         ``s_hint`` [m], the arc length found last time, picks the branch of an arc that
         winds more than once and breaks ties in favour of the nearer station.
@@ -336,7 +377,10 @@ class Road:
         best_key = (math.inf, math.inf)
         pieces: tuple[Segment, ...] = (self._before, *self.segments, self._after)
         for seg in pieces:
-            candidate = seg.project(x, y, s_hint)
+            if window is not None and not (seg.start.s <= window[1]
+                                           and window[0] <= seg.start.s + seg.length):
+                continue
+            candidate = seg.project(x, y, s_hint, window)
             distance = _distance(candidate, x, y)
             closeness = abs(candidate.point.s - s_hint) if s_hint is not None else 0.0
             key = (round(distance, 9), closeness)
@@ -348,6 +392,30 @@ class Road:
     def point_ahead(self, s: float, distance: float) -> RoadPoint:
         """Centre-line point ``distance`` [m] further along the road from station ``s``."""
         return self.at(s + distance)
+
+
+class RoadTracker:
+    """The foot of a moving point on a road, followed continuously.
+
+    The first projection is global; each later one searches the stations within
+    ``TRACK_MARGIN_M + TRACK_GAIN * d`` of the last foot, d [m] the distance the point
+    moved since. A crossing or a nearby branch of the road is thus never mistaken for
+    the branch the point follows.
+    """
+
+    def __init__(self, road: Road) -> None:
+        self.road = road
+        self._hint: float | None = None
+        self._last = (0.0, 0.0)
+
+    def project(self, x: float, y: float) -> Projection:
+        if self._hint is None:
+            proj = self.road.project(x, y)
+        else:
+            reach = TRACK_MARGIN_M + TRACK_GAIN * math.hypot(x - self._last[0], y - self._last[1])
+            proj = self.road.project(x, y, self._hint, (self._hint - reach, self._hint + reach))
+        self._hint, self._last = proj.point.s, (x, y)
+        return proj
 
 
 SegmentBuilder = Callable[[RoadPoint], Segment]

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lkbench.interfaces import Measurement, Pose
-from lkbench.scenario.road import Road, wrap_angle
+from lkbench.scenario.road import Road, RoadTracker, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ class LaneReference:
         self.road = road
         self.step_time = step_time
         self.step_offset = step_offset
-        self._s_hint: float | None = None
+        self._tracker = RoadTracker(road)
 
     def shift(self, time: float) -> float:
         """Lateral shift [m] of the target lane from the centre line at ``time`` [s]."""
@@ -53,8 +53,7 @@ class LaneReference:
 
     def geometry(self, pose: Pose, time: float) -> LaneGeometry:
         """Where the CG at ``pose`` lies relative to the lane at ``time``."""
-        proj = self.road.project(pose.x, pose.y, self._s_hint)
-        self._s_hint = proj.point.s
+        proj = self._tracker.project(pose.x, pose.y)
         shift = self.shift(time)
         k = proj.point.curvature
         return LaneGeometry(
@@ -81,7 +80,7 @@ class Sensors:
         self.position_noise = position_noise
         self.yaw_noise = yaw_noise
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._preview_hint: float | None = None
+        self._preview = RoadTracker(lane.road)
 
     def noisy_pose(self, pose: Pose) -> Pose:
         """The pose as a GPS/INS would report it: true pose plus uniform noise."""
@@ -98,15 +97,13 @@ class Sensors:
         seen = self.noisy_pose(pose)
         cos_yaw, sin_yaw = math.cos(seen.yaw), math.sin(seen.yaw)
         shift = self.lane.shift(time)
-        road = self.lane.road
 
         at_cg = self.lane.geometry(seen, time)
         lateral_cg = -at_cg.offset / math.cos(at_cg.heading_error)
 
         L = self.preview_distance
         px, py = seen.x + L * cos_yaw, seen.y + L * sin_yaw
-        proj = road.project(px, py, self._preview_hint)
-        self._preview_hint = proj.point.s
+        proj = self._preview.project(px, py)
         foot = proj.point
         yaw_error = wrap_angle(foot.heading - seen.yaw)
         preview_offset = (shift - proj.offset) / math.cos(yaw_error)

@@ -120,7 +120,7 @@ def _key_path(key: str) -> KeyPath:
     """The key path of a TOML key spelling (inverse of ``dotted``); else the key itself."""
     try:
         return next(iter(leaves(tomllib.loads(f"{key} = 0"))))
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, RecursionError):  # not a key, or absurdly deep
         return (key,)
 
 

@@ -28,6 +28,15 @@ BUSHING_CLASSES = {
 """MJCF default class of each bushing joint -> axis name in the [bushing] table."""
 A_ARMS = ("lower_arm_fl", "lower_arm_fr", "upper_arm_fl", "upper_arm_fr")
 """Bodies mounted by a pair of bushings (see the [bushing] table)."""
+REQUIRED_NAMES = {
+    mujoco.mjtObj.mjOBJ_BODY: ("chassis", "rear_axle", "knuckle_fl", "knuckle_fr", *WHEELS),
+    mujoco.mjtObj.mjOBJ_JOINT: ("chassis", "rear_axle", *(f"{w}_spin" for w in WHEELS)),
+    mujoco.mjtObj.mjOBJ_EQUALITY: ("rack_drive",),
+    mujoco.mjtObj.mjOBJ_ACTUATOR: ("drive_rl", "drive_rr"),
+}
+"""Elements lkbench reads by name (the plants, the lumped parameters, the footprint)."""
+FREE_JOINTS = ("chassis", "rear_axle")
+"""Joints that must be free joints (the plant places the car through them)."""
 ADDED_MASS_BODY = "added_mass"
 POINT_MASS_INERTIA = 1e-9
 """Principal inertia [kg m^2] given to the added point mass (MuJoCo needs > 0)."""
@@ -108,6 +117,19 @@ def _base_spec(vehicle: VehicleFile) -> mujoco.MjSpec:
     return spec
 
 
+def _check_names(model: mujoco.MjModel, vehicle: VehicleFile) -> None:
+    """Every element of ``REQUIRED_NAMES`` is there and the free joints are free."""
+    for kind, names in REQUIRED_NAMES.items():
+        missing = [n for n in names if mujoco.mj_name2id(model, kind, n) < 0]
+        if missing:
+            what = str(kind).split("_")[-1].lower()
+            raise LkbenchError(f"{vehicle.mjcf_path}: no {what} named {', '.join(missing)} "
+                               "(lkbench needs the elements of the sedan.xml layout)")
+    for name in FREE_JOINTS:
+        if model.jnt_type[model.joint(name).id] != mujoco.mjtJoint.mjJNT_FREE:
+            raise LkbenchError(f"{vehicle.mjcf_path}: joint {name} is not a free joint")
+
+
 def lumped_inertia(model: mujoco.MjModel) -> LumpedInertia:
     """Total mass, CG and yaw inertia of ``model`` in its design position (qpos0)."""
     data = mujoco.MjData(model)
@@ -168,5 +190,6 @@ def build_model(
         model = spec.compile()
     except ValueError as exc:
         raise _mjcf_error(vehicle, exc) from None
+    _check_names(model, vehicle)
     tire.configure(model, WHEELS, tire_params(vehicle, cornering_stiffness_scale), law, min_speed)
     return model

@@ -12,7 +12,8 @@ from pathlib import Path
 from pydantic import Field
 
 from lkbench.data import default_vehicle_file, vehicle_dir
-from lkbench.validation import StrictModel, read_toml, validate
+from lkbench.errors import ConfigError
+from lkbench.validation import StrictModel, read_bytes, read_toml, validate
 
 VEHICLE_DIR = vehicle_dir()
 """Folder of the vehicle files shipped with lkbench."""
@@ -106,3 +107,7 @@ class VehicleFile:
         self.path = path
         self.spec = validate(VehicleFileSchema, read_toml(path), str(path))
         self.mjcf_path = path.parent / self.spec.mjcf
+        if b"<!DOCTYPE" in read_bytes(self.mjcf_path, str(path), "mjcf"):
+            # MuJoCo's parser skips a DTD: its entities would stay unexpanded text
+            raise ConfigError(str(path), "mjcf", f"{self.mjcf_path}: has a <!DOCTYPE> (XML "
+                              "entities are not accepted)")
