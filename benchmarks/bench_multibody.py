@@ -9,7 +9,10 @@ Measures, on one core:
 2. lkbench closed loop: ``lkbench.sim.loop.simulate`` of ``lane_change`` with the cubic
    controller (tires, speed control, sensors, controller, logging), plant build excluded;
 3. overhead of (2) over (1, with tires), real-time factor of (2);
-4. timestep convergence: J-turn (34 deg) steady yaw rate at the plant's timestep and at
+4. the plant's own state checks (``lkbench.vehicle.validity``: the wheel travel and the
+   check of loop closure, lift-off, travel and spin, once per control step), per control
+   step and as a share of the closed loop's control step;
+5. timestep convergence: J-turn (34 deg) steady yaw rate at the plant's timestep and at
    half of it.
 
 Each timing is the best of ``--repeat`` runs of the process's CPU time
@@ -32,7 +35,7 @@ from lkbench.maneuvers.jturn import load_jturn, metrics
 from lkbench.maneuvers.jturn import simulate as simulate_jturn
 from lkbench.scenario.config import load_scenario
 from lkbench.sim.loop import RunSetup, simulate
-from lkbench.vehicle import tire
+from lkbench.vehicle import tire, validity
 from lkbench.vehicle.multibody import MultibodyOptions, MultibodyPlant
 from lkbench.vehicle.params import Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
@@ -78,6 +81,21 @@ def tire_time(plant: MultibodyPlant, ncall: int, repeat: int, clock: Clock) -> f
     return best_of(repeat, lambda: [callback(*args) for _ in range(ncall)], clock) / ncall
 
 
+def state_check_time(plant: MultibodyPlant, ncall: int, repeat: int, clock: Clock) -> float:
+    """Seconds per control step of the state checks: the wheel heights the travel comes
+    from, and ``validate`` (loop closure, lift-off, travel, spin) of the last state."""
+    state = plant.step(0.0175, 0.01)
+    chassis = plant.model.body("chassis").id
+    wheels = [plant.model.body(w).id for w in ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")]
+
+    def run() -> None:
+        for _ in range(ncall):
+            validity.wheel_heights(plant.data, chassis, wheels)
+            plant.validate(state)
+
+    return best_of(repeat, run, clock) / ncall
+
+
 def closed_loop_time(repeat: int, clock: Clock) -> tuple[float, int, float]:
     """Wall seconds, physics steps and simulated seconds of lane_change on multibody."""
     scenario = load_scenario("lane_change")
@@ -120,8 +138,10 @@ def main() -> None:
     plant = driving_plant(options)
     raw = raw_step_time(plant, args.nstep, args.repeat, clock)
     tire_call = tire_time(plant, args.nstep, args.repeat, clock)
+    checks = state_check_time(plant, args.nstep, args.repeat, clock)
     wall, steps, duration = closed_loop_time(args.repeat, clock)
     per_step = wall / steps
+    per_control_step = per_step * round(0.01 / options.timestep_s)  # lane_change: 100 Hz
     results = {
         "clock": "wall" if args.wall else "cpu",
         "timestep_s": options.timestep_s,
@@ -133,6 +153,8 @@ def main() -> None:
         "lkbench_steps_per_s": 1.0 / per_step,
         "lkbench_overhead_pct": 100.0 * (per_step / raw - 1.0),
         "real_time_factor": duration / wall,
+        "state_checks_us_per_control_step": 1e6 * checks,
+        "state_checks_pct_of_control_step": 100.0 * checks / per_control_step,
         "convergence": convergence(options),
     }
     if args.json:

@@ -35,6 +35,7 @@ from lkbench.registry import (
 from lkbench.results import json_safe
 from lkbench.scenario.config import SCENARIO_DIR, load_scenario, scenario_names
 from lkbench.sim.loop import ProgressCallback, resolve_setup
+from lkbench.sim.metrics import friction_flag
 from lkbench.sim.runner import RunResult, metrics_table, run_one, write_comparison, write_run
 from lkbench.study.claims import CLAIM_NOTES
 from lkbench.study.dask_backend import DaskSubmitter
@@ -196,6 +197,12 @@ def run(
             sys.stdout.write(json.dumps(payload[names[0]] if only else payload, indent=2) + "\n")
     elif results:
         print_metrics_table(results, f"{loaded.name} on {setups[0].plant}", list(failures))
+        for result in results:
+            flag = friction_flag(result.metrics)
+            if flag:
+                stdout.print(f"flag: {result.setup.controller}: {flag}: more than any tire "
+                             "gives (the single-track plant's tire_law = \"fiala\" saturates)",
+                             markup=False, highlight=False, soft_wrap=True)
         for folder in folders:
             stdout.print(f"wrote {folder}")
     if explicit:  # a run the user asked for failed: one line each, exit 1

@@ -34,6 +34,7 @@ class _Interrupts:
 
     def __init__(self) -> None:
         self.count = 0
+        self.installed = False
         self._previous: Any = None
         self._handler = self._handle  # one bound method, so that ``is`` recognises it
 
@@ -43,10 +44,16 @@ class _Interrupts:
         if threading.current_thread() is not threading.main_thread():
             return
         current = signal.getsignal(signal.SIGINT)
-        if current is self._handler or current is signal.SIG_IGN or current is None:
+        if current is signal.SIG_IGN or current is None:
             return
-        self._previous = current
-        signal.signal(signal.SIGINT, self._handler)
+        if current is not self._handler:
+            self._previous = current
+            signal.signal(signal.SIGINT, self._handler)
+        self.installed = True
+
+    def counting(self) -> bool:
+        """Whether the counting handler is (still) the one Python calls for SIGINT."""
+        return signal.getsignal(signal.SIGINT) is self._handler
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
         self.count += 1
@@ -70,21 +77,27 @@ def describe(exc: BaseException) -> str:
 
 
 class guarded:
-    """``with guarded("controller 'x' update()", RunFailed): ...``
+    """``with guarded("controller 'x': update()", RunFailed, at=t): ...``
 
-    Any exception raised in the block becomes ``error(f"{what} raised Type: message")``;
-    an ``LkbenchError`` and a ``KeyboardInterrupt`` of a real SIGINT pass unchanged.
+    Any exception raised in the block becomes ``error(f"{what} at t={at} s raised Type:
+    message")`` (without the time if ``at`` is None); an ``LkbenchError`` and the
+    ``KeyboardInterrupt`` of a real SIGINT pass unchanged. Cheap on the way in (it runs
+    twice per control period): the message is made only on failure.
     """
 
-    __slots__ = ("_count", "error", "what")
+    __slots__ = ("_count", "at", "error", "what")
 
-    def __init__(self, what: str, error: type[LkbenchError] = LkbenchError) -> None:
+    def __init__(
+        self, what: str, error: type[LkbenchError] = LkbenchError, at: float | None = None
+    ) -> None:
         self.what = what
         self.error = error
+        self.at = at
         self._count = 0
 
     def __enter__(self) -> guarded:
-        _INTERRUPTS.install()
+        if not _INTERRUPTS.installed:
+            _INTERRUPTS.install()
         self._count = _INTERRUPTS.count
         return self
 
@@ -94,6 +107,20 @@ class guarded:
     ) -> None:
         if exc is None or isinstance(exc, LkbenchError):
             return
-        if isinstance(exc, KeyboardInterrupt) and _INTERRUPTS.count != self._count:
+        if isinstance(exc, KeyboardInterrupt) and _real_interrupt(self._count):
             return  # the user pressed Ctrl-C while the call ran: it goes on
-        raise self.error(f"{self.what} raised {describe(exc)}") from None
+        raise self.error(f"{where(self.what, self.at)} raised {describe(exc)}") from None
+
+
+def where(what: str, at: float | None) -> str:
+    """``what`` with the run time ``at`` [s], if given."""
+    return what if at is None else f"{what} at t={at:.3f} s"
+
+
+def _real_interrupt(count: int) -> bool:
+    """A KeyboardInterrupt is the user's when a SIGINT arrived since ``count`` was read, or
+    when that cannot be told (another handler replaced the counting one): never swallow a
+    Ctrl-C. In other threads than the main one no signal handler runs."""
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    return _INTERRUPTS.count != count or not _INTERRUPTS.counting()

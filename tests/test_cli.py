@@ -22,7 +22,7 @@ def test_run_writes_config_timeseries_metrics_and_figure(cli, tmp_path):
     folder = tmp_path / "lane_change" / "single_track" / "cubic"
     assert json.loads((folder / "metrics.json").read_text()) == metrics
     assert set(metrics) == {"delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s",
-                            "a_y_max_m_s2"}
+                            "a_y_max_m_s2", "a_y_over_mu_g_max", "friction_exceeded_fraction"}
     config = read_toml(folder / "config.toml")
     assert config["plant"] == "single_track" and config["controller"] == "cubic"
     assert config["control"]["rate_hz"] == 100.0  # defaults are resolved

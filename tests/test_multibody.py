@@ -79,15 +79,19 @@ def test_steer_follows_the_command_and_reports_both_wheels(plant: MultibodyPlant
 
 
 def test_a_command_beyond_the_rack_stop_is_held_at_the_lock(plant: MultibodyPlant) -> None:
+    # a ramp to 40 deg in 0.2 s (a jump to the lock in one step opens the kinematic loops
+    # by 0.9 mm, which the plant's state check refuses)
+    def ramp(k: int) -> float:
+        return math.radians(40.0) * min(1.0, (k + 1) / 20)
+
     plant.reset(Pose(0.0, 0.0, 0.0), SPEED)
-    lock = plant.step(math.radians(40.0), 0.01)
-    for _ in range(20):
-        lock = plant.step(math.radians(40.0), 0.01)
+    for k in range(40):
+        lock = plant.step(ramp(k), 0.01)
     assert lock.extra["steer_at_lock"] == 1.0
     assert 10.0 < math.degrees(lock.steer) < 25.0
     plant.reset(Pose(0.0, 0.0, 0.0), SPEED)
-    for _ in range(21):
-        same = plant.step(plant._build.mean_angle[-1], 0.01)
+    for k in range(40):
+        same = plant.step(min(ramp(k), plant._build.mean_angle[-1]), 0.01)
     assert same.extra["steer_at_lock"] == 0.0
     assert same.steer == pytest.approx(lock.steer, rel=1e-9)
 

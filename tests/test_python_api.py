@@ -22,7 +22,8 @@ def test_run_returns_timeseries_metrics_config_and_a_figure(tmp_path):
                          overrides={"duration_s": 4.0}, seed=2, out=tmp_path)
     assert len(result.timeseries) == 400
     assert set(result.metrics) == {"delta_max_deg", "t_s_s", "y_e_max_m",
-                                   "yaw_rate_max_deg_s", "a_y_max_m_s2"}
+                                   "yaw_rate_max_deg_s", "a_y_max_m_s2", "a_y_over_mu_g_max",
+                                   "friction_exceeded_fraction"}
     assert result.config["duration_s"] == 4.0 and result.config["seed"] == 2
     assert result.plot().axes  # a matplotlib Figure with its panels
     written = tmp_path / "lane_change" / "single_track" / "cubic" / "metrics.json"

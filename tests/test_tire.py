@@ -149,8 +149,8 @@ def test_callback_relaxation_length_lags_the_lateral_slip() -> None:
     data.qvel[:6] = [speed, v_lat, 0.0, 0.0, speed / 0.31, 0.0]
     mujoco.mj_forward(model, data)  # one evaluation from a relaxed state of 0
     out = tire.TireOutputs(model, data)
-    gain = model.opt.timestep * speed / sigma
-    assert out.fy[0] == pytest.approx(-60000.0 * gain * v_lat / speed, rel=1e-9)
+    gain = model.opt.timestep * speed / sigma  # backward Euler over one step
+    assert out.fy[0] == pytest.approx(-60000.0 * gain / (1 + gain) * v_lat / speed, rel=1e-9)
 
 
 def test_module_is_the_one_built_into_the_installed_package() -> None:

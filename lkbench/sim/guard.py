@@ -20,13 +20,14 @@ from lkbench import registry
 from lkbench.errors import RunFailed
 from lkbench.interfaces import Measurement, Pose, VehicleState
 from lkbench.registry import ControllerContext, PlantContext
-from lkbench.user_code import guarded
+from lkbench.user_code import guarded, where
 
 _STATE_FIELDS = tuple(f.name for f in fields(VehicleState) if f.name != "extra")
 
 
 def _real(value: object) -> bool:
-    return isinstance(value, Real) and not isinstance(value, bool)
+    """A real number, not a bool (a float first: the ABC check is slow)."""
+    return type(value) is float or (isinstance(value, Real) and not isinstance(value, bool))
 
 
 def _kind(value: object) -> str:
@@ -39,20 +40,21 @@ class GuardedController:
     def __init__(self, name: str, inner: Any) -> None:
         self.name = name
         self.inner = inner
+        self._update = f"controller {name!r}: update()"
 
     def reset(self) -> None:
         with guarded(f"controller {self.name!r}: reset()", RunFailed):
             self.inner.reset()
 
     def update(self, measurement: Measurement, dt: float) -> float:
-        what = f"controller {self.name!r}: update() at t={measurement.time:.3f} s"
-        with guarded(what, RunFailed):
+        with guarded(self._update, RunFailed, measurement.time):
             command = self.inner.update(measurement, dt)
         if not _real(command):
-            raise RunFailed(f"{what} returned {_kind(command)}, not a real number [rad]")
+            raise RunFailed(f"{where(self._update, measurement.time)} returned "
+                            f"{_kind(command)}, not a real number [rad]")
         value = float(command)
         if not math.isfinite(value):
-            raise RunFailed(f"{what} returned {value}")
+            raise RunFailed(f"{where(self._update, measurement.time)} returned {value}")
         return value
 
 
@@ -65,6 +67,7 @@ class GuardedPlant:
     def __init__(self, name: str, inner: Any) -> None:
         self.name = name
         self.inner = inner
+        self._step = f"plant {name!r}: step()"
 
     def __getattr__(self, attribute: str) -> Any:
         return getattr(self.inner, attribute)
@@ -76,10 +79,9 @@ class GuardedPlant:
         return _checked_state(state, what, finite=True)
 
     def step(self, delta: float, dt: float) -> VehicleState:
-        what = f"plant {self.name!r}: step()"
-        with guarded(what, RunFailed):
+        with guarded(self._step, RunFailed):
             state = self.inner.step(delta, dt)
-        return _checked_state(state, what, finite=False)
+        return _checked_state(state, self._step, finite=False)
 
 
 def _checked_state(state: object, what: str, finite: bool) -> VehicleState:

@@ -17,12 +17,18 @@ Definitions (docs/metrics.md gives the reasoning):
 - On a gated course (ISO 3888-1): ``lkbench.scenario.gates.gate_metrics`` (gates passed,
   clearances to the cone lines, deviations from the gate centres, entry speed) and
   ``steering_wheel_max_deg``, the peak road-wheel angle times the steering ratio.
+- Physical validity: ``a_y_over_mu_g_max``, max |a_y| / (mu g) over the run (mu of the
+  vehicle file), and ``friction_exceeded_fraction``, the fraction of samples with
+  |a_y| > mu g: no tire can give that, so such a run is flagged (a linear single-track
+  model can; ``plants.single_track.tire_law = "fiala"`` saturates).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -30,16 +36,18 @@ import pandas as pd
 from lkbench.scenario.config import Scenario
 from lkbench.scenario.gates import Gate, gate_metrics
 from lkbench.vehicle.footprint import Footprint, load_footprint
-from lkbench.vehicle.params import load_vehicle_params
+from lkbench.vehicle.params import GRAVITY, load_vehicle_params
 
 TRACKING_METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2")
 STEADY_METRICS = ("delta_std_deg", "y_e_mean_m")
+VALIDITY_METRICS = ("a_y_over_mu_g_max", "friction_exceeded_fraction")
 
 
 @dataclass(frozen=True)
 class MetricSettings:
     """Band [m] for the settling time; station [m] where the steady window starts; the
-    gates of a gated course with the vehicle's footprint and steering ratio [-]."""
+    gates of a gated course with the vehicle's footprint and steering ratio [-]; mu g
+    [m/s^2], the friction limit of the lateral acceleration (None: not checked)."""
 
     settling_band: float = 0.07
     steady_from: float | None = None
@@ -48,6 +56,7 @@ class MetricSettings:
     gates: tuple[Gate, ...] = ()
     footprint: Footprint | None = None
     steering_ratio: float = 1.0
+    friction_limit: float | None = None
 
 
 def compute_metrics(frame: pd.DataFrame, settings: MetricSettings) -> dict[str, float]:
@@ -72,8 +81,12 @@ def compute_metrics(frame: pd.DataFrame, settings: MetricSettings) -> dict[str, 
     event = _event_time(frame, settings)
     if event is not None:
         metrics.update(_after_event(t >= event, t, offset, steady_mean, settings))
-    ordered = {name: metrics[name] for name in (*TRACKING_METRICS, *STEADY_METRICS)
-               if name in metrics}
+    if settings.friction_limit is not None:
+        ratio = np.abs(frame["ay_m_s2"].to_numpy()) / settings.friction_limit
+        metrics["a_y_over_mu_g_max"] = float(np.max(ratio))
+        metrics["friction_exceeded_fraction"] = float(np.mean(ratio > 1.0))
+    ordered = {name: metrics[name] for name in (*TRACKING_METRICS, *STEADY_METRICS,
+                                                *VALIDITY_METRICS) if name in metrics}
     if settings.gates and settings.footprint is not None:
         ordered["steering_wheel_max_deg"] = settings.steering_ratio * metrics["delta_max_deg"]
         ordered.update(gate_metrics(frame, settings.gates, settings.footprint))
@@ -95,6 +108,16 @@ def _after_event(
         beyond = math.copysign(1.0, settings.lane_step_offset) * offset[after]
         return {"t_s_s": settling, "y_e_max_m": max(0.0, float(np.max(beyond)))}
     return {"t_s_s": settling, "y_e_max_m": float(np.max(np.abs(offset[after])))}
+
+
+def friction_flag(metrics: Mapping[str, Any]) -> str:
+    """"|a_y| > mu*g in 2.1 % of samples (max 1.17 mu*g)" for a run that asked more of its
+    tires than friction gives, else "" (also for metrics without the validity ones)."""
+    fraction = metrics.get("friction_exceeded_fraction")
+    if not isinstance(fraction, float) or not fraction > 0.0:
+        return ""
+    return (f"|a_y| > mu*g in {100 * fraction:.3g} % of samples "
+            f"(max {metrics['a_y_over_mu_g_max']:.3g} mu*g)")
 
 
 def settling_time(t: np.ndarray, signal: np.ndarray, target: float, band: float) -> float:
@@ -127,6 +150,7 @@ def settings_for(scenario: Scenario) -> MetricSettings:
     spec = scenario.spec
     step = spec.lane_step
     course = scenario.course
+    vehicle = load_vehicle_params(scenario.vehicle_file)
     return MetricSettings(
         settling_band=spec.metrics.settling_band_m,
         steady_from=spec.metrics.steady_from_m,
@@ -135,5 +159,6 @@ def settings_for(scenario: Scenario) -> MetricSettings:
         gates=course.gates if course else (),
         footprint=(load_footprint(scenario.vehicle_file, spec.perturbation.to_perturbation())
                    if course else None),
-        steering_ratio=load_vehicle_params(scenario.vehicle_file).steering_ratio,
+        steering_ratio=vehicle.steering_ratio,
+        friction_limit=vehicle.friction * GRAVITY,
     )

@@ -2,7 +2,8 @@
 
 The runs go through the sweep machinery (process pool, records, resume): one sweep per
 scenario in ``scenarios/``, every registered controller, the scenario's own seed. A
-controller that diverges keeps its row, with the reason in the ``failure`` column.
+controller that diverges keeps its row, with the reason in the ``failure`` column; a run
+beyond the friction limit is flagged in the ``flag`` column.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from lkbench.scenario.config import SCENARIO_DIR, scenario_names
+from lkbench.sim.metrics import friction_flag
 from lkbench.study.sweep import (
     ProgressCallback,
     aggregate_table,
@@ -23,7 +25,7 @@ from lkbench.study.sweep import (
 from lkbench.study.sweep_spec import Sweep, SweepSpec, expand_sweep
 
 KEY_METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2",
-               "y_e_mean_m", "gates_passed", "min_clearance_m")
+               "y_e_mean_m", "gates_passed", "min_clearance_m", "friction_exceeded_fraction")
 
 
 def leaderboard_sweeps(controllers: list[str], plant: str | None) -> list[Sweep]:
@@ -40,7 +42,8 @@ def leaderboard(
     controllers: list[str], plant: str | None, cache_dir: Path, workers: int,
     progress: ProgressCallback | None = None,
 ) -> pd.DataFrame:
-    """Rows (scenario, controller): the key metrics, the plant and a failure column."""
+    """Rows (scenario, controller): the key metrics, the plant, a ``flag`` column (a run
+    beyond the friction limit: ``friction_flag``) and a failure column."""
     sweeps = leaderboard_sweeps(controllers, plant)
     run_sweeps(sweeps, cache_dir, workers, progress)
     rows = []
@@ -51,6 +54,7 @@ def leaderboard(
                 "scenario": sweep.spec.scenario, "controller": record["controller"],
                 "plant": record["plant"],
                 **{m: record.get(m, math.nan) for m in KEY_METRICS},
+                "flag": friction_flag(record) if record["status"] == "ok" else "",
                 "failure": "" if record["status"] == "ok" else record["error"],
             })  # fmt: skip
     return pd.DataFrame(rows)

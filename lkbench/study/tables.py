@@ -12,7 +12,7 @@ import math
 import pandas as pd
 
 from lkbench.registry import CONTROLLER_TITLES
-from lkbench.sim.metrics import STEADY_METRICS, TRACKING_METRICS
+from lkbench.sim.metrics import STEADY_METRICS, TRACKING_METRICS, friction_flag
 
 PAPER_CONTROLLERS = ("cubic", "heading_hinf", "proposed_hinf")
 METRIC_TITLES = {
@@ -46,9 +46,14 @@ def table_tracking(nominal: pd.DataFrame, steady: bool) -> pd.DataFrame:
 
 
 def _status(rows: pd.DataFrame) -> pd.Series:
-    """"ok", or "failed: <reason>" without the scenario name the reason starts with."""
+    """"ok", "ok; |a_y| > mu*g in ..." for a run flagged as beyond the friction limit
+    (``friction_flag``), or "failed: <reason>" without the scenario name the reason starts
+    with."""
     reasons = rows["error"].fillna("").astype(str).str.replace(r"^\w+: [^:]*: ", "", regex=True)
-    return rows["status"].where(rows["status"] == "ok", "failed: " + reasons)
+    flags = pd.Series([friction_flag(r) for r in rows.to_dict(orient="records")],
+                      index=rows.index, dtype=object)
+    ok = rows["status"].where(flags == "", "ok; " + flags)
+    return ok.where(rows["status"] == "ok", "failed: " + reasons)
 
 
 def mass_label(value: float) -> str:
@@ -127,6 +132,11 @@ def markdown_tracking(table: pd.DataFrame, title: str) -> str:
             continue
         cells = " | ".join(_cell(v) for v in table[metric])
         lines.append(f"| {METRIC_TITLES.get(metric, metric)} | {cells} |")
+    flagged = [f"{CONTROLLER_TITLES.get(c, c)}: {status.removeprefix('ok; ')}"
+               for c, status in zip(table["controller"], table["status"], strict=True)
+               if status.startswith("ok; ")]
+    if flagged:
+        lines += ["", "Beyond the friction limit (no tire gives this): " + "; ".join(flagged)]
     return "\n".join(lines) + "\n"
 
 

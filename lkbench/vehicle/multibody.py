@@ -25,16 +25,17 @@ import mujoco
 import numpy as np
 from pydantic import Field
 
-from lkbench.errors import LkbenchError, RunFailed
+from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import Pose, VehicleState
 from lkbench.validation import StrictModel, validate
-from lkbench.vehicle import tire
+from lkbench.vehicle import tire, validity
 from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.mjcf import WHEELS, build_model, lumped_inertia
 from lkbench.vehicle.params import Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
 
 LOAD_KEYS = tuple(f"fz_{wheel[-2:]}_n" for wheel in WHEELS)
+TRAVEL_KEYS = tuple(f"travel_{wheel[-2:]}_m" for wheel in WHEELS)
 EQUALITY_ROWS = {
     mujoco.mjtEq.mjEQ_CONNECT: 3,
     mujoco.mjtEq.mjEQ_WELD: 6,
@@ -57,18 +58,35 @@ SOLVERS = {
 }
 TABLE_RELAX_S = 0.3
 """Settling time [s] of each point of the steering table (from the settled car)."""
+MIN_TIMESTEP_S = 1e-4
+"""Smallest physics step [s]: the results converge to 0.003 % at half the default 1 ms
+(docs/model.md); below 0.1 ms a run costs over ten times the default for nothing."""
+RELAXATION_TIMESTEP_S = 0.0005
+"""Largest physics step [s] with tire relaxation: at 1 ms the relaxed tire no longer damps
+the 90 Hz wheel-camber mode, which grows (measured for sigma 0.2-1 m at 10-40 m/s; 0.5 ms
+is stable over sigma 0.05-2 m and 10-60 m/s, docs/model.md)."""
+MAX_PI_GAIN = 0.5
+"""The speed PI runs once per control period dt: its bandwidth times dt must stay below
+this (a discrete PI of gain 2 omega dt on m dv/dt = F is stable for omega dt < 1)."""
 
 
 class MultibodyOptions(StrictModel):
     """``[plants.multibody]`` options of a scenario."""
 
-    timestep_s: float = Field(default=0.001, gt=0.0, le=0.002)
+    timestep_s: float = Field(default=0.001, ge=MIN_TIMESTEP_S)
+    """Physics step [s]; at most half the stiffest constraint time constant (``solref``) of
+    the MJCF, and ``RELAXATION_TIMESTEP_S`` with tire relaxation (checked when built)."""
     tire_law: Literal["magic_formula", "fiala", "linear"] = "magic_formula"
-    speed_bandwidth_rad_s: float = Field(default=2.0, gt=0.0)
-    """Closed-loop bandwidth of the speed controller (critically damped PI)."""
+    speed_bandwidth_rad_s: float = Field(default=2.0, gt=0.0, le=20.0)
+    """Closed-loop bandwidth of the speed controller (critically damped PI) [rad/s]; a car's
+    speed loop needs no more than 20 rad/s (and the PI at most 0.5/dt, checked per step)."""
     min_speed_m_s: float = Field(default=5.0, gt=0.0)
     """Below this speed the tire slips are not defined well: reset refuses it."""
-    settle_time_s: float = Field(default=2.0, gt=0.0)
+    settle_time_s: float = Field(default=2.0, gt=0.0, le=10.0)
+    """Time [s] the car settles at rest when built; 2 s settles the sedan to 0.001 % of its
+    weight (10 s is ample for any car, and the settled loads are checked)."""
+    max_sideslip_deg: float = Field(default=15.0, gt=0.0, le=90.0)
+    """A run whose sideslip angle of the CG exceeds this [deg] is stopped: the car spins."""
     solver: Literal["pgs", "newton", "cg"] = "pgs"
     """MuJoCo constraint solver. The constraints are equalities only; all three give the
     same J-turn to 1e-6 relative, PGS (dual, 21 rows) is the cheapest at 71 DOF."""
@@ -92,6 +110,8 @@ class _Build:
     """Rack positions [m] of the steering table, with ``mean_angle`` increasing."""
     mean_angle: np.ndarray
     """Mean road-wheel angle [rad] at ``rack_travel``."""
+    design_heights: tuple[float, ...]
+    """Wheel-centre heights above the chassis origin in the design position [m]."""
 
 
 Vec3 = tuple[float, float, float]
@@ -123,6 +143,13 @@ def _road_wheel_angles(data: mujoco.MjData, chassis: int, knuckles: Sequence[int
         along_y = r[1] * q[1] + r[4] * q[4] + r[7] * q[7]
         angles.append(math.atan2(-along_x, along_y))
     return angles
+
+
+def _loop_gap(data: mujoco.MjData, rows: list[tuple[int, int]], equality_rows: int) -> float:
+    """Largest loop-closure error [m] of ``rows`` (see ``MultibodyPlant.loop_closure_error``)."""
+    residual = data.efc_pos[:equality_rows].tolist()
+    return max(math.sqrt(sum(x * x for x in residual[start : start + size]))
+               for start, size in rows)
 
 
 def _loop_rows(model: mujoco.MjModel, drive: int) -> tuple[list[tuple[int, int]], int]:
@@ -183,22 +210,41 @@ def _build_options(options: MultibodyOptions) -> MultibodyOptions:
     at their defaults: plants that differ only there share one cached build."""
     return options.model_copy(update={
         key: MultibodyOptions.model_fields[key].default
-        for key in ("tire_law", "speed_bandwidth_rad_s", "coast_from_s")
+        for key in ("tire_law", "speed_bandwidth_rad_s", "coast_from_s", "max_sideslip_deg")
     })
+
+
+def limits(vehicle: VehicleFile, options: MultibodyOptions) -> validity.Limits:
+    """The stops and limits the plant checks its states against."""
+    suspension = vehicle.spec.suspension
+    return validity.Limits(suspension.bump_travel_m, suspension.rebound_travel_m,
+                           math.radians(options.max_sideslip_deg))
+
+
+def _wheel_ids(model: mujoco.MjModel) -> list[int]:
+    return [model.body(w).id for w in WHEELS]
 
 
 @lru_cache(maxsize=8)
 def _build(vehicle_path: str, perturbation: Perturbation, options: MultibodyOptions) -> _Build:
-    model = _compile(VehicleFile(Path(vehicle_path)), perturbation, options)
+    vehicle = VehicleFile(Path(vehicle_path))
+    model = _compile(vehicle, perturbation, options)
     tire.install()
     data = mujoco.MjData(model)
     rack_eq = model.equality("rack_drive").id
     chassis, knuckles = model.body("chassis").id, _knuckles(model)
+    mujoco.mj_kinematics(model, data)
+    design = wheel_heights_of(data, model)
     _relax(model, data, options.settle_time_s)
     if data.warning.number.any() or not np.isfinite(data.qpos).all():
         raise LkbenchError(
             f"multibody plant: unstable while settling at timestep {options.timestep_s} s"
         )
+    weight = lumped_inertia(model).mass * float(np.linalg.norm(model.opt.gravity))
+    validity.check_settled(
+        tire.TireOutputs(model, data).fz, weight, _loop_gap(data, *_loop_rows(model, rack_eq)),
+        [h - d for h, d in zip(wheel_heights_of(data, model), design, strict=True)], WHEELS,
+        limits(vehicle, options))
     settled = data.qpos.copy()
 
     travel = np.linspace(-options.max_rack_travel_m, options.max_rack_travel_m, 17)
@@ -213,7 +259,13 @@ def _build(vehicle_path: str, perturbation: Perturbation, options: MultibodyOpti
     if not np.all(np.diff(mean_angle) < 0):
         raise LkbenchError("steering table: road-wheel angle is not monotonic in rack travel")
     cg_local = np.array(lumped_inertia(model).cg)  # design position: chassis frame = world
-    return _Build(model, settled, cg_local, travel[::-1].copy(), mean_angle[::-1].copy())
+    return _Build(model, settled, cg_local, travel[::-1].copy(), mean_angle[::-1].copy(),
+                  tuple(design))
+
+
+def wheel_heights_of(data: mujoco.MjData, model: mujoco.MjModel) -> list[float]:
+    """Wheel-centre heights above the chassis origin along its z axis [m], ``WHEELS`` order."""
+    return validity.wheel_heights(data, model.body("chassis").id, _wheel_ids(model))
 
 
 def _yaw_quat(yaw: float) -> np.ndarray:
@@ -229,6 +281,10 @@ class MultibodyPlant:
         build = _build(str(vehicle_file.path), perturbation, _build_options(options))
         tire.install()
         self.options = options
+        self.limits = limits(vehicle_file, options)
+        powertrain = vehicle_file.spec.powertrain
+        self._max_torque = powertrain.max_drive_torque_n_m
+        self._max_power = powertrain.max_drive_power_w
         self.model = copy.deepcopy(build.model)
         self.data = mujoco.MjData(self.model)
         self._build = build
@@ -243,6 +299,7 @@ class MultibodyPlant:
         self._free_dof = [m.jnt_dofadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._spin_dof = [m.jnt_dofadr[m.joint(f"{w}_spin").id] for w in WHEELS]
         self._drive = [m.actuator(a).id for a in DRIVEN]
+        self._wheel_ids = _wheel_ids(m)
         self._loop_rows, self._equality_rows = _loop_rows(m, self._rack_eq)
         lumped = lumped_inertia(m)
         self._radius_r = lumped.wheel_centre_height
@@ -253,6 +310,7 @@ class MultibodyPlant:
         self._ki = total_mass * bandwidth**2
         self._speed_ref = 0.0
         self._speed_integral = 0.0
+        self._drive_torque = 0.0
         self._at_lock = False
         self._state: VehicleState | None = None
 
@@ -293,6 +351,7 @@ class MultibodyPlant:
         d.ctrl[:] = 0.0
         self._speed_ref = speed
         self._speed_integral = 0.0
+        self._drive_torque = 0.0
         mujoco.mj_forward(m, d)
         self._state = self._read_state()
         return self._state
@@ -313,17 +372,46 @@ class MultibodyPlant:
         m.eq_data[self._rack_eq, 0] = np.interp(lock, build.mean_angle, build.rack_travel)
         coast_from = self.options.coast_from_s
         if coast_from is not None and d.time >= coast_from - 1e-9:
-            d.ctrl[self._drive] = 0.0
+            self._drive_torque = 0.0
         else:
-            error = self._speed_ref - self._state.vx
-            self._speed_integral += error * dt
-            force = self._kp * error + self._ki * self._speed_integral
-            d.ctrl[self._drive] = 0.5 * force * self._radius_r
+            self._drive_torque = self._speed_control(dt)
+        d.ctrl[self._drive] = 0.5 * self._drive_torque
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         self._check(start)
         self._state = self._read_state()
+        self.validate(self._state)
         return self._state
+
+    def validate(self, state: VehicleState) -> None:
+        """Raise RunFailed if ``state`` (one of this plant's) breaks a limit of
+        ``lkbench.vehicle.validity``: loop closure, lift-off, suspension travel, spin."""
+        extra = state.extra
+        validity.check_state([extra[k] for k in LOAD_KEYS], extra["loop_closure_max_m"],
+                             [extra[k] for k in TRAVEL_KEYS], state.vy, state.vx, WHEELS,
+                             self.limits, f"at t={state.time:.3f} s")
+
+    def _speed_control(self, dt: float) -> float:
+        """Drive torque [N m] at the rear wheels (both) of the speed PI for the next ``dt``.
+
+        Limited by the vehicle file's torque (driving and braking) and driving power; the
+        integral does not wind up while the torque is held at a limit.
+        """
+        assert self._state is not None
+        if self.options.speed_bandwidth_rad_s * dt > MAX_PI_GAIN:
+            raise LkbenchError(
+                f"multibody plant: speed_bandwidth_rad_s {self.options.speed_bandwidth_rad_s} "
+                f"at a control period of {dt} s: the speed PI needs bandwidth * period "
+                f"<= {MAX_PI_GAIN}")
+        vx = self._state.vx
+        error = self._speed_ref - vx
+        integral = self._speed_integral + error * dt
+        torque = (self._kp * error + self._ki * integral) * self._radius_r
+        highest = min(self._max_torque, self._max_power * self._radius_r / max(vx, 1e-3))
+        held = min(max(torque, -self._max_torque), highest)
+        if held == torque:
+            self._speed_integral = integral
+        return held
 
     # ------------------------------------------------------------------ signals
     @property
@@ -339,11 +427,7 @@ class MultibodyPlant:
         The residual of every loop equality: the gap of each ball joint (connect) and
         the length change of each tie rod (tendon equality); the rack drive is not a loop.
         """
-        residual = self.data.efc_pos[: self._equality_rows].tolist()
-        return max(
-            math.sqrt(sum(x * x for x in residual[start : start + size]))
-            for start, size in self._loop_rows
-        )
+        return _loop_gap(self.data, self._loop_rows, self._equality_rows)
 
     def _check(self, start: float) -> None:
         """Raise RunFailed on any MuJoCo warning in the step from time ``start`` [s] (NaN,
@@ -376,6 +460,10 @@ class MultibodyPlant:
         extra = dict(zip(LOAD_KEYS, self.tires.fz.tolist(), strict=True))
         extra["steer_fl_rad"], extra["steer_fr_rad"] = angles
         extra["loop_closure_max_m"] = self.loop_closure_error()
+        heights = validity.wheel_heights(d, self._chassis, self._wheel_ids)
+        extra.update(zip(TRAVEL_KEYS, (h - z for h, z in zip(
+            heights, self._build.design_heights, strict=True)), strict=True))
+        extra["drive_torque_n_m"] = self._drive_torque
         extra["steer_at_lock"] = float(self._at_lock)
         return VehicleState(
             time=d.time,
@@ -391,8 +479,32 @@ class MultibodyPlant:
         )
 
 
+@lru_cache(maxsize=8)
+def _stiffest_constraint(vehicle_path: str) -> float:
+    """Smallest time constant [s] of the vehicle's soft equality constraints (``solref``)."""
+    model = build_model(VehicleFile(Path(vehicle_path)))
+    timeconst = model.eq_solref[:, 0]
+    return float(timeconst[timeconst > 0].min()) if (timeconst > 0).any() else math.inf
+
+
 def _options(context: PlantContext) -> MultibodyOptions:
-    return validate(MultibodyOptions, context.options, context.source, "plants.multibody")
+    """The validated options, with a timestep the model can be integrated at."""
+    options = validate(MultibodyOptions, context.options, context.source, "plants.multibody")
+    vehicle = VehicleFile(context.vehicle_file)
+    key, step = "plants.multibody.timestep_s", options.timestep_s
+    limit = _stiffest_constraint(str(vehicle.path)) / 2.0
+    if step > limit:
+        raise ConfigError(context.source, key, f"must be at most {limit:g} s, half the "
+                          f"stiffest constraint time constant (solref) of "
+                          f"{vehicle.mjcf_path.name}: beyond it MuJoCo softens the "
+                          f"constraints and the car does not hold together (got {step:g})")
+    sigma = vehicle.spec.tire.relaxation_length_m
+    if sigma > 0.0 and step > RELAXATION_TIMESTEP_S:
+        raise ConfigError(context.source, key, f"must be at most {RELAXATION_TIMESTEP_S:g} s "
+                          f"with tire relaxation (relaxation_length_m = {sigma:g} in "
+                          f"{vehicle.path.name}): at larger steps a wheel vibration grows "
+                          f"(got {step:g})")
+    return options
 
 
 def make_multibody(context: PlantContext) -> MultibodyPlant:

@@ -10,26 +10,47 @@ two tires per axle,
 where u is the constant longitudinal speed, v the lateral velocity of the CG and r the
 yaw rate, all in vehicle axes (ISO 8855). The pose (X, Y, yaw) follows from
 X' = u cos(yaw) - v sin(yaw), Y' = u sin(yaw) + v cos(yaw), yaw' = r. Integration:
-classical fixed-step Runge-Kutta 4 with the steering angle held over the step.
+classical fixed-step Runge-Kutta 4 with the steering angle held over the step, in
+substeps of at most ``max_step_s`` and short enough for RK4 to be stable at the speed.
+
+Validity: the linear tires know no friction limit, so the plant flags every sample whose
+|a_y| exceeds mu*g (extra signal ``friction_exceeded``, 1 or 0). The option
+``tire_law = "fiala"`` saturates each tire instead: the Fiala brush law on the static
+axle load, F = C alpha (1 - s + s^2/3) with s = |C alpha| / (3 mu F_z), mu F_z from s = 1
+on (the multi-body plant's Fiala law for pure side slip).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
+import numpy as np
 from pydantic import Field
 
+from lkbench.errors import LkbenchError
 from lkbench.interfaces import Pose, VehicleState
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle.context import PlantContext
-from lkbench.vehicle.params import VehicleParams
+from lkbench.vehicle.params import GRAVITY, VehicleParams
+
+RK4_STABLE_STEP = 2.0
+"""RK4 is stable on a real eigenvalue lambda for h |lambda| < 2.78; substeps keep h
+|lambda| below 2.0."""
 
 
 class SingleTrackOptions(StrictModel):
     """Options of the ``single_track`` plant (scenario table ``[plants.single_track]``)."""
 
-    max_step_s: float = Field(default=0.002, gt=0)
+    max_step_s: float = Field(default=0.002, ge=1e-4)
+    """Longest RK4 substep [s]; below 0.1 ms a run costs 20 times the default for an
+    error already below 1e-9 (RK4 at 2 ms)."""
+    tire_law: Literal["linear", "fiala"] = "linear"
+    """``linear``: the paper's model (no friction limit); ``fiala``: saturating tires."""
+    min_speed_m_s: float = Field(default=1.0, gt=0)
+    """Below this speed [m/s] the slip angles (v + a r)/u are not defined well: reset
+    refuses it."""
 
 
 @dataclass
@@ -44,22 +65,37 @@ class _State:
 class SingleTrackPlant:
     """The 2-DOF model at constant longitudinal speed; implements ``Plant``."""
 
-    def __init__(self, params: VehicleParams, max_step: float = 0.002) -> None:
+    def __init__(
+        self, params: VehicleParams, max_step: float = 0.002, tire_law: str = "linear",
+        min_speed: float = 1.0,
+    ) -> None:
         self.params = params
         self.max_step = max_step
+        self.min_speed = min_speed
+        self._saturating = tire_law == "fiala"
         self._state = _State(0.0, 0.0, 0.0, 0.0, 0.0)
         self._speed = 0.0
         self._time = 0.0
+        self._stable_step = max_step
         m, iz, a, b = params.mass, params.yaw_inertia, params.a, params.b
         cf, cr = params.cornering_stiffness_front, params.cornering_stiffness_rear
         self._cf_m, self._cr_m = 2.0 * cf / m, 2.0 * cr / m
         self._cf_iz, self._cr_iz = 2.0 * a * cf / iz, 2.0 * b * cr / iz
+        self.friction_limit = params.friction * GRAVITY
+        """mu g [m/s^2]: the largest lateral acceleration the tires can give."""
+        # 3 mu F_z / C per tire, F_z the static load: the slip at which a Fiala tire slides
+        weight = m * GRAVITY
+        self._slide_f = 3.0 * params.friction * weight * b / (2.0 * (a + b)) / cf
+        self._slide_r = 3.0 * params.friction * weight * a / (2.0 * (a + b)) / cr
 
     def _lateral_dynamics(self, v: float, r: float, delta: float) -> tuple[float, float]:
         """Lateral acceleration a_y [m/s^2] and yaw acceleration r' [rad/s^2]."""
         u, p = self._speed, self.params
         alpha_f = delta - (v + p.a * r) / u
         alpha_r = (p.b * r - v) / u
+        if self._saturating:  # F = C alpha_eff: the Fiala force as an effective slip
+            alpha_f *= _fiala_ratio(abs(alpha_f) / self._slide_f)
+            alpha_r *= _fiala_ratio(abs(alpha_r) / self._slide_r)
         ay = self._cf_m * alpha_f + self._cr_m * alpha_r
         return ay, self._cf_iz * alpha_f - self._cr_iz * alpha_r
 
@@ -71,6 +107,7 @@ class SingleTrackPlant:
 
     def _report(self, delta: float) -> VehicleState:
         s = self._state
+        ay = self._lateral_dynamics(s.v, s.r, delta)[0]
         return VehicleState(
             time=self._time,
             x=s.x,
@@ -79,18 +116,34 @@ class SingleTrackPlant:
             vx=self._speed,
             vy=s.v,
             yaw_rate=s.r,
-            ay=self._lateral_dynamics(s.v, s.r, delta)[0],
+            ay=ay,
             steer=delta,
+            extra={"friction_exceeded": float(abs(ay) > self.friction_limit)},
         )
 
     def reset(self, pose: Pose, speed: float) -> VehicleState:
+        if speed < self.min_speed:
+            raise LkbenchError(f"single-track plant: speed {speed:g} m/s is below "
+                               f"min_speed_m_s {self.min_speed:g}: the slip angles "
+                               "(v + a r)/u are not defined well")
         self._state = _State(pose.x, pose.y, pose.yaw, 0.0, 0.0)
         self._speed = speed
         self._time = 0.0
+        self._stable_step = min(self.max_step, RK4_STABLE_STEP / self._fastest_mode())
         return self._report(0.0)
 
+    def _fastest_mode(self) -> float:
+        """Largest |eigenvalue| [1/s] of the linear lateral dynamics at the speed (the
+        Fiala law's slope never exceeds the linear one)."""
+        u, p = self._speed, self.params
+        jacobian = np.array([
+            [-(self._cf_m + self._cr_m) / u, (p.b * self._cr_m - p.a * self._cf_m) / u - u],
+            [-(self._cf_iz - self._cr_iz) / u, -(p.a * self._cf_iz + p.b * self._cr_iz) / u],
+        ])  # fmt: skip
+        return float(np.max(np.abs(np.linalg.eigvals(jacobian))))
+
     def step(self, delta: float, dt: float) -> VehicleState:
-        n = max(1, math.ceil(dt / self.max_step - 1e-9))
+        n = max(1, math.ceil(dt / self._stable_step - 1e-9))
         h = dt / n
         for _ in range(n):
             self._state = self._rk4(self._state, delta, h)
@@ -110,6 +163,11 @@ class SingleTrackPlant:
         return shifted(tuple(incr), 1.0)
 
 
+def _fiala_ratio(s: float) -> float:
+    """F / (C alpha) of the Fiala law at s = |C alpha| / (3 mu F_z)."""
+    return 1.0 - s + s * s / 3.0 if s < 1.0 else 1.0 / (3.0 * s)
+
+
 def steady_state_yaw_rate(params: VehicleParams, speed: float, delta: float) -> float:
     """Analytic steady yaw rate r = u delta / (l + K u^2) [rad/s] of the linear model."""
     return speed * delta / (params.wheelbase + params.understeer_gradient * speed**2)
@@ -119,4 +177,5 @@ def make_single_track(context: PlantContext) -> SingleTrackPlant:
     options = validate(
         SingleTrackOptions, context.options, context.source, "plants.single_track"
     )
-    return SingleTrackPlant(context.perturbation.apply(context.vehicle), options.max_step_s)
+    return SingleTrackPlant(context.perturbation.apply(context.vehicle), options.max_step_s,
+                            options.tire_law, options.min_speed_m_s)

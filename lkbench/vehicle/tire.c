@@ -19,7 +19,9 @@
  *   deflection d = r0 - r_l,  F_z = max(0, k_z d - c_z dc_z/dt / r_dir_z) (0 if d <= 0).
  *   Slip from the velocity of the wheel material point at p, v_p = v_c + w x (p - c):
  *   kappa = -(v_p . e_x) / V,  tan(alpha) = (v_p . e_y) / V,  V = max(|v_c . e_x|, v_min).
- *   Optional relaxation: d(tan a_r)/dt = V / sigma (tan a - tan a_r).
+ *   Optional relaxation: d(tan a_r)/dt = V / sigma (tan a - tan a_r), integrated by
+ *   backward Euler over the physics step h: tan a_r += g (tan a - tan a_r) / (1 + g),
+ *   g = h V / sigma.
  *   Linear forces F_x0 = C_k kappa, F_y0 = -C_a tan a_r; the combined magnitude
  *   F_0 = |(F_x0, F_y0)| is passed through the law and split back in the direction of
  *   (F_x0, F_y0):
@@ -166,9 +168,10 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
   double tana = lk_dot(vp, ey) / speed;
   double tana_r = tana;
   if (par[LK_SIGMA] > 0.0) {
+    /* backward Euler: the lag alone is stable at any step; the step the coupled wheel and
+     * tire need is bounded by the multi-body plant (RELAXATION_TIMESTEP_S) */
     double gain = m->opt.timestep * speed / par[LK_SIGMA];
-    if (gain > 1.0) gain = 1.0;
-    tana_r = out[LK_TANA_RELAXED] + gain * (tana - out[LK_TANA_RELAXED]);
+    tana_r = (out[LK_TANA_RELAXED] + gain * tana) / (1.0 + gain);
   }
 
   lk_tire_law(law, fz, kappa, tana_r, par[LK_CALPHA], par[LK_CKAPPA], par[LK_MU],

@@ -47,6 +47,24 @@ class SteeringSchema(StrictModel):
     ratio: float = Field(gt=0)
 
 
+class PowertrainSchema(StrictModel):
+    """Limits of the rear-axle drive that holds the speed (both driven wheels together)."""
+
+    max_drive_torque_n_m: float = Field(gt=0)
+    """Largest torque at the driven wheels [N m], driving or braking."""
+    max_drive_power_w: float = Field(gt=0)
+    """Largest driving power at the wheels [W]."""
+
+
+class SuspensionSchema(StrictModel):
+    """Wheel travel from the design position to the stops, along the chassis z axis."""
+
+    bump_travel_m: float = Field(gt=0)
+    """Up (compression) to the bump stop [m]."""
+    rebound_travel_m: float = Field(gt=0)
+    """Down (extension) to full droop [m]."""
+
+
 class BushingSchema(StrictModel):
     """Six stiffnesses and six dampings of one bushing, in the bushing frame, and the
     spacing [m] of the two bushings of an A-arm mount."""
@@ -97,6 +115,8 @@ class VehicleFileSchema(StrictModel):
     mjcf: str = Field(min_length=1)
     tire: TireSchema
     steering: SteeringSchema
+    powertrain: PowertrainSchema
+    suspension: SuspensionSchema
     bushing: BushingSchema
 
 

@@ -1,0 +1,93 @@
+"""The multi-body plant checks its own state: a run outside the model's valid range ends.
+
+Checked at the settled start (once per build) and after every control step; the first
+check that fails raises ``RunFailed`` naming it, its value and its limit:
+
+- settled start: the vertical tire loads sum to the weight m*g within ``LOAD_TOLERANCE``
+  (the car stands still on its tires: the settle converged);
+- loop closure: every kinematic loop (ball joints, tie rods) closed to ``MAX_LOOP_GAP_M``;
+- wheel lift-off: every wheel carries load (F_z > 0: the point-contact tire has no
+  meaning in the air, and two wheels up is the onset of a rollover);
+- suspension travel: every wheel within the stops of the vehicle file's ``[suspension]``
+  table, measured from the design position in the chassis frame (up = bump > 0);
+- spin: the sideslip angle |beta| = |atan2(v_y, v_x)| of the CG within the plant's
+  ``max_sideslip_deg`` (beyond it the car is spinning, not being steered).
+
+The values are sampled at the control instants (every ``1/rate_hz``), like the time series.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from lkbench.errors import RunFailed
+
+LOAD_TOLERANCE = 0.005
+"""Settled tire loads may differ from the weight by this fraction (0.5 %)."""
+MAX_LOOP_GAP_M = 0.0005
+"""Largest loop-closure error [m]: 0.5 mm; the sedan stays below 0.15 mm in every
+reference run (docs/model.md), a soft or unstable integration opens the loops by mm."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The stops and limits a state is checked against (SI; angles in rad)."""
+
+    bump_m: float
+    rebound_m: float
+    max_sideslip: float
+
+
+def wheel_heights(data: mujoco.MjData, chassis: int, wheels: Sequence[int]) -> list[float]:
+    """Heights [m] of the wheel centres above the chassis origin, along the chassis z axis."""
+    r = data.xmat[chassis].tolist()
+    ox, oy, oz = data.xpos[chassis].tolist()
+    heights = []
+    for wheel in wheels:
+        x, y, z = data.xpos[wheel].tolist()
+        heights.append(r[2] * (x - ox) + r[5] * (y - oy) + r[8] * (z - oz))
+    return heights
+
+
+def check_settled(
+    loads: np.ndarray, weight: float, loop_gap: float, travel: Sequence[float],
+    wheels: Sequence[str], limits: Limits,
+) -> None:
+    """The settled car at rest: loads [N] sum to ``weight`` [N], loops closed, wheels
+    between their stops. Raises RunFailed."""
+    total = float(np.sum(loads))
+    if abs(total - weight) > LOAD_TOLERANCE * weight:
+        raise RunFailed(f"multibody plant: the settled tire loads sum to {total:.0f} N, "
+                        f"{100 * (total / weight - 1):+.2f} % off the weight {weight:.0f} N "
+                        f"(limit {100 * LOAD_TOLERANCE:g} %): the car did not settle")
+    check_state(loads, loop_gap, travel, 0.0, 1.0, wheels, limits, "at the settled start")
+
+
+def check_state(
+    loads: Sequence[float] | np.ndarray, loop_gap: float, travel: Sequence[float], vy: float,
+    vx: float, wheels: Sequence[str], limits: Limits, when: str,
+) -> None:
+    """One state: loads [N], largest loop gap [m], wheel travel [m] (up > 0) and the CG
+    velocity (vx, vy) [m/s] in vehicle axes. Raises RunFailed naming what failed ``when``."""
+    if loop_gap > MAX_LOOP_GAP_M:
+        raise RunFailed(f"multibody plant: a kinematic loop is open by {1000 * loop_gap:.2f} mm "
+                        f"{when} (limit {1000 * MAX_LOOP_GAP_M:g} mm)")
+    for wheel, load, up in zip(wheels, loads, travel, strict=True):
+        name = wheel.removeprefix("wheel_")
+        if load <= 0.0:
+            raise RunFailed(f"multibody plant: wheel {name} lifted off {when}")
+        if up > limits.bump_m:
+            raise RunFailed(f"multibody plant: wheel {name} is {1000 * up:.0f} mm up in bump "
+                            f"{when}, beyond the bump stop at {1000 * limits.bump_m:.0f} mm")
+        if -up > limits.rebound_m:
+            raise RunFailed(f"multibody plant: wheel {name} is {-1000 * up:.0f} mm down in "
+                            f"rebound {when}, beyond the stop at {1000 * limits.rebound_m:.0f} mm")
+    sideslip = math.atan2(vy, vx)
+    if abs(sideslip) > limits.max_sideslip:
+        raise RunFailed(f"multibody plant: the car spins: sideslip {math.degrees(sideslip):+.1f}° "
+                        f"{when} (limit max_sideslip_deg = {math.degrees(limits.max_sideslip):g})")
