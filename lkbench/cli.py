@@ -209,14 +209,16 @@ def run(
         if len(failures) == 1 and not results:
             raise next(iter(failures.values()))
         for failure in failures.values():
-            stderr.print(f"error: {failure}", markup=False, highlight=False, soft_wrap=True)
+            stderr.print(f"error: {printable(failure)}", markup=False, highlight=False,
+                         soft_wrap=True)
         if failures:
             raise SystemExit(RunFailed.exit_code)
     elif not results:  # the default comparison produced nothing at all
         raise next(iter(failures.values()))
     else:
         for failure in failures.values():
-            stdout.print(f"failed: {failure}", markup=False, highlight=False, soft_wrap=True)
+            stdout.print(f"failed: {printable(failure)}", markup=False, highlight=False,
+                         soft_wrap=True)
 
 
 def _check_names(plant: str, controller: str, import_plugin: bool = True) -> None:
@@ -526,10 +528,17 @@ def list_names() -> None:
     stdout.print("controllers: " + ", ".join(sorted(CONTROLLERS)))
 
 
+def printable(message: object) -> str:
+    """``message`` on one line: a character that is not printable (a line break, NUL, an
+    escape sequence a file or --set brought in) is written as its Python escape."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in str(message))
+
+
 def main() -> None:
     """Console-script entry point: one-line errors with exit code 2."""
     try:
         app()
     except LkbenchError as exc:
-        stderr.print(f"error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        stderr.print(f"error: {printable(exc)}", markup=False, highlight=False, soft_wrap=True)
         raise SystemExit(exc.exit_code) from None
