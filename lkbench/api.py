@@ -20,6 +20,7 @@ from lkbench.outputs import check_output_folder, check_replaceable
 from lkbench.registry import (
     CONTROLLERS,
     check_option_tables,
+    check_plugin_allowed,
     default_plant,
     unknown_controller,
     unknown_plant,
@@ -68,6 +69,7 @@ def run(
     overrides: Overrides | None = None,
     seed: int | None = None,
     out: str | os.PathLike[str] | None = None,
+    allow_plugins: bool = False,
 ) -> RunResult:
     """Run one controller on one scenario in closed loop.
 
@@ -88,6 +90,9 @@ def run(
     out : path-like, optional
         If given, the run directory ``out/<scenario>/<plant>/<controller>/`` is written
         as ``lkbench run`` writes it.
+    allow_plugins : bool
+        Let the scenario file name a plugin controller (``controller = "module:Class"``);
+        a ``controller`` argument needs no permission (as ``--allow-plugins``).
 
     Returns
     -------
@@ -119,6 +124,8 @@ def run(
     else:
         loaded = load_scenario(scenario, overrides)
     check_option_tables(loaded)
+    if controller is None and loaded.spec.controller is not None:
+        check_plugin_allowed(loaded.spec.controller, loaded.source, "controller", allow_plugins)
     setup = resolve_setup(loaded, controller, plant, seed)
     problem = unknown_plant(setup.plant) or unknown_controller(setup.controller)
     if problem:
@@ -159,6 +166,7 @@ def sweep(
     out: str | os.PathLike[str] = "runs",
     overrides: Overrides | None = None,
     scheduler: str | None = None,
+    allow_plugins: bool = False,
 ) -> SweepResult:
     """Run every point of a sweep file in parallel (resumable, as ``lkbench sweep``).
 
@@ -174,6 +182,10 @@ def sweep(
         Dotted scenario keys set in every run.
     scheduler : str, optional
         Address of a ``dask.distributed`` scheduler (``tcp://HOST:PORT``) to run on.
+    allow_plugins : bool
+        Let the sweep file name plugin controllers (``module:Class``), as
+        ``--allow-plugins``. They are imported by the runs: one that fails to import is
+        a failed run.
 
     Returns
     -------
@@ -182,9 +194,11 @@ def sweep(
     """
     check_output_folder(Path(out), "out")
     loaded = load_sweep(str(sweep_file), list(CONTROLLERS), override_strings(overrides))
+    for name in loaded.spec.controllers or ():
+        check_plugin_allowed(name, loaded.source, "controllers", allow_plugins)
     for run_ in loaded.runs:
         problem = unknown_plant(run_.plant or default_plant()) or unknown_controller(
-            run_.controller)
+            run_.controller, import_plugin=False)
         if problem:
             raise LkbenchError(problem)
     submitter = None

@@ -35,7 +35,9 @@ from lkbench.outputs import (
 from lkbench.registry import (
     CONTROLLERS,
     PLANTS,
+    PLUGINS_ENV,
     check_option_tables,
+    check_plugin_allowed,
     default_plant,
     unknown_controller,
     unknown_plant,
@@ -43,6 +45,7 @@ from lkbench.registry import (
 from lkbench.results import json_safe
 from lkbench.scenario.config import SCENARIO_DIR, check_seed, load_scenario, scenario_names
 from lkbench.sim.loop import ProgressCallback, resolve_setup
+from lkbench.sim.metrics import friction_flag
 from lkbench.sim.runner import (
     RunResult,
     comparison_path,
@@ -74,6 +77,18 @@ app = typer.Typer(
 )
 stdout = Console(width=None if sys.stdout.isatty() else 160)  # pipes: room for wide tables
 stderr = Console(stderr=True)
+
+AllowPlugins = Annotated[
+    bool,
+    typer.Option("--allow-plugins",
+                 help=f"import plugin code (MODULE:ATTRIBUTE) named in files (or {PLUGINS_ENV}=1)"),
+]
+
+
+def _allow_plugins(allowed: bool) -> None:
+    """``--allow-plugins``: for this process and the workers it starts."""
+    if allowed:
+        os.environ[PLUGINS_ENV] = "1"
 
 
 def _print_version(value: bool) -> None:
@@ -164,13 +179,17 @@ def run(
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
+    allow_plugins: AllowPlugins = False,
 ) -> None:
     """Run a scenario in closed loop and write DIR/<scenario>/<plant>/<controller>/ (and
     DIR/<scenario>/<plant>/comparison.png when several controllers run)."""
     check_seed(seed)
     check_output_folder(out)
+    _allow_plugins(allow_plugins)
     loaded = load_scenario(scenario, overrides)
     check_option_tables(loaded)
+    if not controller and loaded.spec.controller:  # named by the file, not by the user
+        check_plugin_allowed(loaded.spec.controller, loaded.source, "controller")
     explicit = controller or ([loaded.spec.controller] if loaded.spec.controller else [])
     names = explicit or sorted(CONTROLLERS)
     setups = [resolve_setup(loaded, name, plant, seed) for name in names]
@@ -202,24 +221,32 @@ def run(
             sys.stdout.write(json.dumps(payload[names[0]] if only else payload, indent=2) + "\n")
     elif results:
         print_metrics_table(results, f"{loaded.name} on {setups[0].plant}", list(failures))
+        for result in results:
+            flag = friction_flag(result.metrics)
+            if flag:
+                stdout.print(f"flag: {result.setup.controller}: {flag}: more than any tire "
+                             "gives (the single-track plant's tire_law = \"fiala\" saturates)",
+                             markup=False, highlight=False, soft_wrap=True)
         for folder in folders:
             stdout.print(f"wrote {folder}")
     if explicit:  # a run the user asked for failed: one line each, exit 1
         if len(failures) == 1 and not results:
             raise next(iter(failures.values()))
         for failure in failures.values():
-            stderr.print(f"error: {failure}", markup=False, highlight=False, soft_wrap=True)
+            stderr.print(f"error: {printable(failure)}", markup=False, highlight=False,
+                         soft_wrap=True)
         if failures:
             raise SystemExit(RunFailed.exit_code)
     elif not results:  # the default comparison produced nothing at all
         raise next(iter(failures.values()))
     else:
         for failure in failures.values():
-            stdout.print(f"failed: {failure}", markup=False, highlight=False, soft_wrap=True)
+            stdout.print(f"failed: {printable(failure)}", markup=False, highlight=False,
+                         soft_wrap=True)
 
 
-def _check_names(plant: str, controller: str) -> None:
-    problem = unknown_plant(plant) or unknown_controller(controller)
+def _check_names(plant: str, controller: str, import_plugin: bool = True) -> None:
+    problem = unknown_plant(plant) or unknown_controller(controller, import_plugin)
     if problem:
         raise LkbenchError(problem)
 
@@ -235,12 +262,16 @@ def sweep(
         str | None,
         typer.Option(help="run on a dask.distributed cluster at this address (tcp://HOST:PORT)"),
     ] = None,
+    allow_plugins: AllowPlugins = False,
 ) -> None:
     """Run every point of a sweep in parallel; resumes where an earlier invocation stopped."""
     check_output_folder(out)
+    _allow_plugins(allow_plugins)
     loaded = load_sweep(file, sorted(CONTROLLERS))
-    for run_ in loaded.runs:
-        _check_names(run_.plant or default_plant(), run_.controller)
+    for name in loaded.spec.controllers or ():
+        check_plugin_allowed(name, loaded.source, "controllers")
+    for run_ in loaded.runs:  # plugins are imported by the runs, each its own failure
+        _check_names(run_.plant or default_plant(), run_.controller, import_plugin=False)
     submitter = DaskSubmitter(scheduler) if scheduler else None
     progress = LazyProgress()
     callback = progress.task(f"sweep {loaded.name}")
@@ -395,12 +426,14 @@ def maneuver_command(
         list[str] | None, typer.Option(help="run only the models on this plant (repeatable)")
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
+    allow_plugins: AllowPlugins = False,
 ) -> None:
     """A standard test procedure (ISO 7401, ISO 4138, sine with dwell) on its models:
     DIR/<name>/{summary.json, CSVs, figures}."""
     from lkbench.maneuvers.procedure import flat_metrics, run_maneuver
 
     check_output_folder(out)
+    _allow_plugins(allow_plugins)
     target = output_path(out, folder_name(Path(name).stem))
     summary = run_maneuver(name, target, plant)
     metrics = flat_metrics(summary)
@@ -588,12 +621,19 @@ def list_names() -> None:
     stdout.print("controllers: " + ", ".join(sorted(CONTROLLERS)))
 
 
+def printable(message: object) -> str:
+    """``message`` on one line: a character that is not printable (a line break, NUL, an
+    escape sequence a file or --set brought in) is written as its Python escape."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in str(message))
+
+
 def main() -> None:
     """Console-script entry point: one-line errors, exit code 2 (bad input) or 1."""
     try:
         app()
     except LkbenchError as exc:
-        _error(str(exc))
+        _error(printable(exc))
         raise SystemExit(exc.exit_code) from None
     except OSError as exc:  # the system refused a read or write that no check foresaw
         where = f"{exc.filename}: " if exc.filename else ""

@@ -23,12 +23,11 @@ from lkbench.errors import LkbenchError, RunFailed
 from lkbench.interfaces import Measurement, Plant, Pose, SteeringLimits, VehicleState
 from lkbench.registry import (
     ControllerContext,
-    build_controller,
-    build_plant,
     default_plant,
 )
 from lkbench.scenario.config import Scenario
 from lkbench.scenario.sensors import LaneGeometry, Sensors
+from lkbench.sim import guard
 from lkbench.sim.steering import SteeringLimiter
 from lkbench.vehicle.params import load_vehicle_params
 
@@ -99,14 +98,12 @@ def simulate(
     ``observer``, if given, sees the plant at every row's time (e.g. to record its motion).
     """
     loop = ClosedLoop(scenario, setup.plant)
-    controller = build_controller(setup.controller, loop.controller_context(setup.controller))
+    controller = guard.build_controller(setup.controller,
+                                        loop.controller_context(setup.controller))
     now = loop.reset(np.random.default_rng(setup.seed))
     controller.reset()
     for k in range(loop.n_steps):
-        command = controller.update(now.measurement, loop.dt)
-        if not math.isfinite(command):
-            raise RunFailed(f"controller {setup.controller!r} returned {command} "
-                            f"at t={now.time:.3f} s")
+        command = controller.update(now.measurement, loop.dt)  # a finite float, or RunFailed
         if loop.off_lane:
             raise RunFailed(f"{scenario.name}: {setup.controller} on {setup.plant} diverged: "
                             f"the CG is {now.geometry.offset:+.2f} m from the lane at "
@@ -163,7 +160,7 @@ class ClosedLoop:
         self.scenario = scenario
         self.plant_name = plant
         self.vehicle = context.vehicle
-        self.plant = build_plant(plant, context)
+        self.plant = guard.build_plant(plant, context)
         self.dt = scenario.control_dt
         self.n_steps = max(1, round(spec.duration_s / self.dt))
         limits = controller_context(scenario, "").steering

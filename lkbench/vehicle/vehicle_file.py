@@ -12,7 +12,8 @@ from pathlib import Path
 from pydantic import Field
 
 from lkbench.data import default_vehicle_file, vehicle_dir
-from lkbench.validation import StrictModel, read_toml, validate
+from lkbench.errors import ConfigError
+from lkbench.validation import StrictModel, read_bytes, read_toml, validate
 
 VEHICLE_DIR = vehicle_dir()
 """Folder of the vehicle files shipped with lkbench."""
@@ -44,6 +45,24 @@ class TireSchema(StrictModel):
 
 class SteeringSchema(StrictModel):
     ratio: float = Field(gt=0)
+
+
+class PowertrainSchema(StrictModel):
+    """Limits of the rear-axle drive that holds the speed (both driven wheels together)."""
+
+    max_drive_torque_n_m: float = Field(gt=0)
+    """Largest torque at the driven wheels [N m], driving or braking."""
+    max_drive_power_w: float = Field(gt=0)
+    """Largest driving power at the wheels [W]."""
+
+
+class SuspensionSchema(StrictModel):
+    """Wheel travel from the design position to the stops, along the chassis z axis."""
+
+    bump_travel_m: float = Field(gt=0)
+    """Up (compression) to the bump stop [m]."""
+    rebound_travel_m: float = Field(gt=0)
+    """Down (extension) to full droop [m]."""
 
 
 class BushingSchema(StrictModel):
@@ -96,6 +115,8 @@ class VehicleFileSchema(StrictModel):
     mjcf: str = Field(min_length=1)
     tire: TireSchema
     steering: SteeringSchema
+    powertrain: PowertrainSchema
+    suspension: SuspensionSchema
     bushing: BushingSchema
 
 
@@ -106,3 +127,7 @@ class VehicleFile:
         self.path = path
         self.spec = validate(VehicleFileSchema, read_toml(path), str(path))
         self.mjcf_path = path.parent / self.spec.mjcf
+        if b"<!DOCTYPE" in read_bytes(self.mjcf_path, str(path), "mjcf"):
+            # MuJoCo's parser skips a DTD: its entities would stay unexpanded text
+            raise ConfigError(str(path), "mjcf", f"{self.mjcf_path}: has a <!DOCTYPE> (XML "
+                              "entities are not accepted)")
