@@ -18,6 +18,8 @@ from lkbench.validation import MAX_FILE_BYTES
 from tests.test_bad_inputs import GOOD_MJCF, GOOD_SCENARIO, GOOD_VEHICLE, assert_clean_failure
 
 REPO = Path(__file__).resolve().parents[1]
+LANE_STEP = REPO / "tests" / "lane_step_20m.toml"
+"""A scenario with a lane step (at 1.0 s of 8 s): the shipped lane change is a road shift."""
 DEEP = 3000
 SWEEP = """
 name = "inputs"
@@ -186,7 +188,9 @@ def test_a_chassis_that_is_not_free_is_one_line(cli, tmp_path):
 @pytest.mark.parametrize("time_s", [8.0, 9.0, 100.0])
 def test_a_lane_step_at_or_after_the_end_is_refused(cli, tmp_path, time_s):
     path = tmp_path / "late.toml"
-    path.write_text(GOOD_SCENARIO.replace("time_s = 1.0", f"time_s = {time_s}"))
+    text = LANE_STEP.read_text()
+    assert "time_s = 1.0" in text
+    path.write_text(text.replace("time_s = 1.0", f"time_s = {time_s}"))
     assert_clean_failure(_run(cli, path, tmp_path / "out"),
                          f"{path}: lane_step.time_s: must be less than duration_s = 8 s "
                          f"(got {time_s:g})", tmp_path / "out")
@@ -194,7 +198,7 @@ def test_a_lane_step_at_or_after_the_end_is_refused(cli, tmp_path, time_s):
 
 def test_a_lane_step_after_the_last_sample_gives_undefined_metrics(cli, tmp_path):
     """7.995 s lies between the last sample (7.99 s) and the end (8 s): nothing to judge."""
-    result = cli("run", "lane_change", "-c", "cubic", "--plant", "single_track", "--json",
+    result = cli("run", str(LANE_STEP), "-c", "cubic", "--plant", "single_track", "--json",
                  "--set", "lane_step.time_s=7.995", "--out", str(tmp_path))
     assert result.code == 0, result.err
     metrics = json.loads(result.out)
@@ -204,7 +208,8 @@ def test_a_lane_step_after_the_last_sample_gives_undefined_metrics(cli, tmp_path
 
 def test_in_a_sweep_a_late_lane_step_is_a_completed_run(cli, tmp_path):
     sweep = tmp_path / "sweep.toml"
-    sweep.write_text(SWEEP.replace("duration_s = 2.0", "duration_s = 1.005"))  # step at 1.0
+    sweep.write_text(SWEEP.replace("duration_s = 2.0", "duration_s = 1.005")  # step at 1.0
+                     .replace('scenario = "lane_change"', f'scenario = "{LANE_STEP}"'))
     result = cli("sweep", str(sweep), "--out", str(tmp_path / "out"), "--workers", "1")
     assert result.code == 0 and "1 run now, 0 failed" in result.out, result.out + result.err
     (line,) = (tmp_path / "out" / "sweeps" / "inputs" / "runs.jsonl").read_text().splitlines()

@@ -38,6 +38,8 @@ from lkbench.vehicle.vehicle_file import VehicleFile
 from tests.test_bad_inputs import GOOD_VEHICLE, assert_clean_failure
 
 REPO = Path(__file__).resolve().parents[1]
+LANE_STEP = str(REPO / "tests" / "lane_step_20m.toml")
+"""The lane change as a step of the reference with L = 20 m: lqr asks for 1.17 g there."""
 SEDAN = REPO / "vehicle_mjcf" / "sedan.xml"
 
 
@@ -58,7 +60,7 @@ def test_single_track_flags_every_sample_beyond_mu_g(tmp_path):
     """At mu = 0.5 the linear tires give 11.5 m/s^2 in the lane change (the multi-body car
     stays below 4.9): each such sample is flagged, and the metrics count them."""
     vehicle = vehicle_file(tmp_path, friction_coefficient=0.5)
-    result = lkbench.run("lane_change", controller="lqr", plant="single_track",
+    result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle)})
     frame, metrics = result.timeseries, result.metrics
     beyond = np.abs(frame["ay_m_s2"].to_numpy()) > 0.5 * 9.81
@@ -70,7 +72,7 @@ def test_single_track_flags_every_sample_beyond_mu_g(tmp_path):
 
 def test_fiala_tires_keep_the_single_track_car_within_mu_g(tmp_path):
     vehicle = vehicle_file(tmp_path, friction_coefficient=0.5)
-    result = lkbench.run("lane_change", controller="lqr", plant="single_track",
+    result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle),
                                     "plants.single_track.tire_law": "fiala"})
     assert result.metrics["a_y_max_m_s2"] <= 0.5 * GRAVITY * (1 + 1e-12)
@@ -110,7 +112,7 @@ def test_fiala_single_track_is_linear_at_small_slip_and_saturates_at_mu_g():
 
 
 def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
-    result = cli("run", "lane_change", "--plant", "single_track", "-c", "lqr", "-c", "cubic",
+    result = cli("run", LANE_STEP, "--plant", "single_track", "-c", "lqr", "-c", "cubic",
                  "--out", str(tmp_path))
     flags = [line for line in result.out.splitlines() if line.startswith("flag: ")]
     assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 2.12 % of "
@@ -132,19 +134,22 @@ def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
 
     board = leaderboard.leaderboard(["lqr"], "single_track", tmp_path / "lb", workers=1)
     flagged = board[board["flag"] != ""]
-    assert set(flagged["scenario"]) == {"lane_change"}  # 1.17 g (iso3888_1: 0.68 g)
+    assert set(flagged["scenario"]) == {"lane_change"}  # 1.03 g (iso3888_1: 0.68 g)
     assert (flagged["friction_exceeded_fraction"] > 0).all()
     assert (board[board["flag"] == ""]["friction_exceeded_fraction"] == 0).all()
 
 
 # --- single track: speeds and steps it can integrate ---------------------------------------
 
-@pytest.mark.parametrize("speed", ["0.5", "1e-300"])
+@pytest.mark.parametrize("speed", ["2.0", "1.5"])
 def test_single_track_refuses_speeds_without_defined_slip_angles(cli, tmp_path, speed):
+    """The scenario's own bound (speed >= 1 m/s, docs/limits.md) refuses 0.5 and 1e-300
+    first; a plant whose min_speed_m_s is higher refuses the rest."""
     result = cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
-                 "--set", f"speed_m_s={speed}", "--out", str(tmp_path / "out"))
+                 "--set", f"speed_m_s={speed}", "--set", "plants.single_track.min_speed_m_s=3",
+                 "--out", str(tmp_path / "out"))
     assert_clean_failure(result, "single-track plant: speed", tmp_path / "out")
-    assert "is below min_speed_m_s 1" in result.err
+    assert "is below min_speed_m_s 3" in result.err
 
 
 def test_single_track_substeps_keep_rk4_stable_at_any_max_step():
@@ -389,8 +394,9 @@ def test_a_vehicle_file_without_the_new_tables_is_one_line(cli, tmp_path):
 # --- the reference runs stay valid ----------------------------------------------------------
 
 def test_the_paper_cases_closest_to_a_limit_pass_the_checks():
-    """Fig. 9 (+500 kg) is the reference run nearest a stop: 109 mm of the 120 mm bump travel."""
-    result = lkbench.run("lane_change", controller="cubic", plant="multibody",
+    """Fig. 9 (+500 kg) is the reference run nearest a stop; on the step of the reference
+    with L = 20 m it reaches 109 mm of the 120 mm bump travel."""
+    result = lkbench.run(LANE_STEP, controller="cubic", plant="multibody",
                          overrides={"perturbation.added_mass_kg": 500.0})
     travel = result.timeseries[[f"travel_{w[-2:]}_m" for w in WHEELS]].to_numpy()
     assert 0.10 < travel.max() < 0.12
