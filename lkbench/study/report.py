@@ -149,8 +149,8 @@ def calibration_section(calibration: pd.DataFrame | None) -> str:
     lines += ["", "| metric (cubic) | fit | paper | residual |", "| --- | ---: | ---: | ---: |"]
     for row in metrics.itertuples():
         residual = float(row.residual)
-        lines.append(f"| `{row.item}` | {_num(row.value)} | {_num(row.paper)} | "
-                     f"{residual:+.1%} |")
+        shown = "—" if math.isnan(residual) else f"{residual:+.1%}"
+        lines.append(f"| `{row.item}` | {_num(row.value)} | {_num(row.paper)} | {shown} |")
     lines.append("\nRows `shared.*`: the best single L for both tables, which fits worse "
                  "than one L per scenario; the scenarios use one each.\n")
     return "\n".join(lines)
