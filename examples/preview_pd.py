@@ -1,8 +1,9 @@
 """An example controller plugin: proportional-derivative steering on the preview offset.
 
-Run it without installing anything (from the repository root):
+Run it without installing anything (from the repository root; lkbench imports plugins
+from the Python path, never from the current directory on its own):
 
-    lkbench run lane_change --controller examples.preview_pd:PreviewPD
+    PYTHONPATH=. lkbench run lane_change --controller examples.preview_pd:PreviewPD
 
 or register it for good in your package's ``pyproject.toml``:
 

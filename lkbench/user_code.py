@@ -7,12 +7,13 @@ User code can raise anything, ``SystemExit`` and ``KeyboardInterrupt`` included.
 with a one-line reason that names the call. An ``LkbenchError`` raised by the user code
 itself (e.g. a ``ConfigError`` from validating its options) passes unchanged.
 
-A ``KeyboardInterrupt`` is the user's Ctrl-C only when a SIGINT reached this process
-while the call ran: a process-wide SIGINT handler, installed on first use in the main
-thread, counts the signals and then does what the handler before it did. Such an
-interrupt is re-raised; any other ``KeyboardInterrupt`` was raised by the user code and
-is its failure. (In other threads no signal handler runs, so there every
-``KeyboardInterrupt`` is the user code's.)
+A ``KeyboardInterrupt`` is the user's Ctrl-C when a SIGINT reached this process while
+the call ran: a process-wide SIGINT handler, installed on first use in the main thread,
+counts the signals and then does what the handler before it did. Such an interrupt is
+re-raised, and so is every ``KeyboardInterrupt`` while another handler has replaced the
+counting one (then it cannot be told apart: a Ctrl-C is never swallowed). Any other
+``KeyboardInterrupt`` was raised by the user code and is its failure. (In other threads
+no signal handler runs, so there every ``KeyboardInterrupt`` is the user code's.)
 """
 
 from __future__ import annotations

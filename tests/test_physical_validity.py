@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 
 import lkbench
-from lkbench.errors import RunFailed
+from lkbench.errors import LkbenchError, RunFailed
 from lkbench.interfaces import Pose
 from lkbench.study.tables import markdown_tracking, table_tracking
 from lkbench.vehicle import tire, validity
@@ -139,12 +139,18 @@ def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
 
 # --- single track: speeds and steps it can integrate ---------------------------------------
 
-@pytest.mark.parametrize("speed", ["0.5", "1e-300"])
-def test_single_track_refuses_speeds_without_defined_slip_angles(cli, tmp_path, speed):
+@pytest.mark.parametrize(("speed", "minimum"), [("1e-300", "1"), ("0.5", "1"), ("3", "5")])
+def test_single_track_refuses_speeds_without_defined_slip_angles(cli, tmp_path, speed, minimum):
+    """The plant's own bound (a scenario schema bound on speed_m_s may refuse first)."""
     result = cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
-                 "--set", f"speed_m_s={speed}", "--out", str(tmp_path / "out"))
-    assert_clean_failure(result, "single-track plant: speed", tmp_path / "out")
-    assert "is below min_speed_m_s 1" in result.err
+                 "--set", f"speed_m_s={speed}",
+                 "--set", f"plants.single_track.min_speed_m_s={minimum}",
+                 "--out", str(tmp_path / "out"))
+    assert_clean_failure(result, "speed", tmp_path / "out")
+    plant = SingleTrackPlant(load_vehicle_params(), min_speed=float(minimum))
+    with pytest.raises(LkbenchError, match=f"speed {float(speed):g} m/s is below "
+                                           f"min_speed_m_s {minimum}: the slip angles"):
+        plant.reset(Pose(0.0, 0.0, 0.0), float(speed))
 
 
 def test_single_track_substeps_keep_rk4_stable_at_any_max_step():
@@ -402,3 +408,25 @@ def test_a_spin_before_leaving_the_lane_is_now_named():
     (15.2° sideslip at 4.84 s) before its CG is 10 m off the lane (6.41 s)."""
     with pytest.raises(RunFailed, match=r"the car spins: sideslip \+15\.\d° at t=4\.8"):
         lkbench.run("iso3888_1", controller="cubic", plant="multibody")
+
+
+@pytest.mark.parametrize(("override", "key"), [
+    ("perturbation.cornering_stiffness_scale=1e9", "perturbation.cornering_stiffness_scale"),
+    ("perturbation.added_mass_kg=6000", "perturbation.added_mass_kg"),
+    ("perturbation.added_mass_x_m=10", "perturbation.added_mass_x_m"),
+    ("perturbation.added_mass_z_m=-1e300", "perturbation.added_mass_z_m"),
+])
+def test_physical_bounds_of_the_perturbation(cli, tmp_path, override, key):
+    out = tmp_path / "out"
+    assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
+                             "--set", override, "--out", str(out)), f"{key}: Input should be", out)
+
+
+def test_tire_data_the_single_track_plant_cannot_integrate_in_time_is_one_line(cli, tmp_path):
+    """A cornering stiffness of 5e13 N/rad: RK4 would need 3.5e-10 s steps."""
+    vehicle = vehicle_file(tmp_path, cornering_stiffness_front_n_rad=5.2e13)
+    out = tmp_path / "out"
+    assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
+                             "--set", f'vehicle_file="{vehicle}"', "--out", str(out)),
+                         "its fastest lateral mode, 5.67e+09 1/s at 22 m/s, needs RK4 steps "
+                         "of 3.53e-10 s, shorter than 0.0001 s", out)

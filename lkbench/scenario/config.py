@@ -140,14 +140,28 @@ class NoiseSpec(StrictModel):
     yaw_deg: NonNegative = 0.0
 
 
-class PerturbationSpec(StrictModel):
-    """Model error of the simulated vehicle; controllers are designed on the nominal one."""
+MAX_ADDED_MASS_KG = 5000.0
+"""Three times the sedan: beyond any payload (the multi-body car sits on its bump stops
+from ~700 kg on and is refused at its settled start)."""
+MAX_ADDED_MASS_OFFSET_M = 5.0
+"""The added point mass stays within ~5 m of the CG: inside the outline of a car."""
+MAX_STIFFNESS_SCALE = 5.0
+"""Cornering stiffness varies with load, inflation and road by well under a factor 2; at
+5 the single-track model at its 1 m/s minimum speed still integrates in 2 ms steps."""
+AddedMassOffset = Annotated[
+    float, Field(ge=-MAX_ADDED_MASS_OFFSET_M, le=MAX_ADDED_MASS_OFFSET_M)
+]
 
-    added_mass_kg: NonNegative = 0.0
-    added_mass_x_m: float = 0.0
-    added_mass_y_m: float = 0.0
-    added_mass_z_m: float = 0.0
-    cornering_stiffness_scale: Positive = 1.0
+
+class PerturbationSpec(StrictModel):
+    """Model error of the simulated vehicle; controllers are designed on the nominal one.
+    The bounds are physical (the constants above say why)."""
+
+    added_mass_kg: Annotated[float, Field(ge=0, le=MAX_ADDED_MASS_KG)] = 0.0
+    added_mass_x_m: AddedMassOffset = 0.0
+    added_mass_y_m: AddedMassOffset = 0.0
+    added_mass_z_m: AddedMassOffset = 0.0
+    cornering_stiffness_scale: Annotated[float, Field(gt=0, le=MAX_STIFFNESS_SCALE)] = 1.0
 
     def to_perturbation(self) -> Perturbation:
         return Perturbation(

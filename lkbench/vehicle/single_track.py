@@ -38,12 +38,15 @@ from lkbench.vehicle.params import GRAVITY, VehicleParams
 RK4_STABLE_STEP = 2.0
 """RK4 is stable on a real eigenvalue lambda for h |lambda| < 2.78; substeps keep h
 |lambda| below 2.0."""
+MIN_STEP_S = 1e-4
+"""Shortest RK4 step [s] (as ``max_step_s``): lateral dynamics that need a shorter one
+(absurd tire or mass data; the sedan at 1 m/s needs 12 ms) are refused at reset."""
 
 
 class SingleTrackOptions(StrictModel):
     """Options of the ``single_track`` plant (scenario table ``[plants.single_track]``)."""
 
-    max_step_s: float = Field(default=0.002, ge=1e-4)
+    max_step_s: float = Field(default=0.002, ge=MIN_STEP_S)
     """Longest RK4 substep [s]; below 0.1 ms a run costs 20 times the default for an
     error already below 1e-9 (RK4 at 2 ms)."""
     tire_law: Literal["linear", "fiala"] = "linear"
@@ -129,7 +132,13 @@ class SingleTrackPlant:
         self._state = _State(pose.x, pose.y, pose.yaw, 0.0, 0.0)
         self._speed = speed
         self._time = 0.0
-        self._stable_step = min(self.max_step, RK4_STABLE_STEP / self._fastest_mode())
+        fastest = self._fastest_mode()
+        if RK4_STABLE_STEP / fastest < MIN_STEP_S:
+            raise LkbenchError(
+                f"single-track plant: its fastest lateral mode, {fastest:.3g} 1/s at "
+                f"{speed:g} m/s, needs RK4 steps of {RK4_STABLE_STEP / fastest:.3g} s, shorter "
+                f"than {MIN_STEP_S:g} s: check the tire and mass data")
+        self._stable_step = min(self.max_step, RK4_STABLE_STEP / fastest)
         return self._report(0.0)
 
     def _fastest_mode(self) -> float:
