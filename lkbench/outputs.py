@@ -167,16 +167,26 @@ def atomic_file(path: Path) -> Iterator[Path]:
 
 
 def _create_exclusive(path: Path) -> Path:
+    """A new empty file beside ``path`` under an unpredictable temporary name."""
+    return _claim_fresh(
+        path, lambda: path.with_name(f".{path.stem}.{secrets.token_hex(4)}.tmp{path.suffix}"),
+        lambda staging: os.close(os.open(staging, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)))
+
+
+def _claim_fresh(target: Path, candidate: Callable[[], Path],
+                 create: Callable[[Path], object]) -> Path:
+    """The first ``candidate()`` name that ``create`` makes anew (it must fail with
+    FileExistsError on a name taken); a refused write of ``target`` is ``WriteFailed``."""
     for _ in range(100):
-        staging = path.with_name(f".{path.stem}.{secrets.token_hex(4)}.tmp{path.suffix}")
+        name = candidate()
         try:
-            os.close(os.open(staging, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-            return staging
+            create(name)
+            return name
         except FileExistsError:
             continue
         except OSError as exc:
-            raise WriteFailed(f"{path}: cannot write ({exc.strerror})") from None
-    raise WriteFailed(f"{path}: cannot find a free temporary name")  # pragma: no cover
+            raise WriteFailed(f"{target}: cannot write ({exc.strerror})") from None
+    raise WriteFailed(f"{target}: cannot find a free temporary name")  # pragma: no cover
 
 
 def write_text(path: Path, text: str) -> None:
@@ -244,16 +254,10 @@ def write_directory_atomically(target: Path, fill: Callable[[Path], None]) -> No
 
 
 def _fresh_folder(target: Path, kind: str) -> Path:
-    for _ in range(100):
-        folder = target.with_name(f".{target.name}.{kind}.{secrets.token_hex(4)}")
-        try:
-            folder.mkdir()  # mode 0o777 less the umask (mkdtemp would give 0o700)
-            return folder
-        except FileExistsError:
-            continue
-        except OSError as exc:
-            raise WriteFailed(f"{target}: cannot write ({exc.strerror})") from None
-    raise WriteFailed(f"{target}: cannot find a free temporary name")  # pragma: no cover
+    """A new folder beside ``target``; mode 0o777 less the umask (mkdtemp would give 0o700)."""
+    return _claim_fresh(
+        target, lambda: target.with_name(f".{target.name}.{kind}.{secrets.token_hex(4)}"),
+        Path.mkdir)
 
 
 def open_no_follow(path: Path, mode: str) -> IO[bytes]:
