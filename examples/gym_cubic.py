@@ -20,7 +20,7 @@ import gymnasium
 import numpy as np
 
 from lkbench.envs import LaneKeepingEnv  # importing lkbench.envs registers the id
-from lkbench.registry import build_controller
+from lkbench.sim.guard import build_controller
 
 
 def drive(scenario: str = "lane_change", plant: str = "single_track", controller: str = "cubic",

@@ -37,8 +37,6 @@ __all__ = [
     "ControllerFactory",
     "PlantContext",
     "PlantFactory",
-    "build_controller",
-    "build_plant",
     "check_option_tables",
     "check_plugin_allowed",
     "controller_factory",
@@ -220,16 +218,6 @@ def plant_factory(name: str) -> PlantFactory:
     return PLANTS.lookup(name)
 
 
-def build_controller(name: str, context: ControllerContext) -> Controller:
-    """Build controller ``name`` for ``context`` and check that it is a ``Controller``."""
-    return _checked(controller_factory(name)(context), "controller", name, _CONTROLLER_METHODS)
-
-
-def build_plant(name: str, context: PlantContext) -> Plant:
-    """Build plant ``name`` for ``context`` and check that it is a ``Plant``."""
-    return _checked(plant_factory(name)(context), "plant", name, _PLANT_METHODS)
-
-
 PLUGINS_ENV = "LKBENCH_ALLOW_PLUGINS"
 """Set to 1 to let files (scenario, sweep, manoeuvre) name plugin code (``--allow-plugins``)."""
 _PLUGIN = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*$")
@@ -339,7 +327,3 @@ def _check_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) 
     if problem:
         raise LkbenchError(problem)
 
-
-def _checked(obj: Any, kind: str, name: str, methods: tuple[str, ...]) -> Any:
-    _check_methods(obj, kind, name, methods)
-    return obj

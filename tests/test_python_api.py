@@ -12,7 +12,8 @@ import pytest
 
 import lkbench
 from lkbench.errors import LkbenchError
-from lkbench.registry import CONTROLLERS, RegistryWarning, build_controller, register_controller
+from lkbench.registry import CONTROLLERS, RegistryWarning, register_controller
+from lkbench.sim.guard import build_controller
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "python_api.py"
 

@@ -129,7 +129,7 @@ class LaneKeepingEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
     def controller_context(self, controller: str) -> ControllerContext:
         """What ``controller`` is built from in ``lkbench run`` of this scenario and plant
-        (for ``lkbench.registry.build_controller``)."""
+        (for ``lkbench.sim.guard.build_controller``)."""
         return self.loop.controller_context(controller)
 
     def reset(

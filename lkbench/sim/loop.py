@@ -68,6 +68,13 @@ def resolve_setup(
     )
 
 
+def steering_limits(scenario: Scenario) -> SteeringLimits:
+    """The steering actuator's limits of ``scenario``'s ``[control]`` table."""
+    control = scenario.spec.control
+    return SteeringLimits(math.radians(control.max_steer_deg),
+                          math.radians(control.max_steer_rate_deg_s))
+
+
 def controller_context(scenario: Scenario, controller: str) -> ControllerContext:
     """What the controller named ``controller`` of a run of ``scenario`` is designed from:
     the nominal vehicle, speed, preview distance, control period, its options and the
@@ -80,10 +87,7 @@ def controller_context(scenario: Scenario, controller: str) -> ControllerContext
         control_dt=scenario.control_dt,
         options=spec.controllers.get(controller, {}),
         source=scenario.source,
-        steering=SteeringLimits(
-            math.radians(spec.control.max_steer_deg),
-            math.radians(spec.control.max_steer_rate_deg_s),
-        ),
+        steering=steering_limits(scenario),
     )
 
 
@@ -163,7 +167,7 @@ class ClosedLoop:
         self.plant = guard.build_plant(plant, context)
         self.dt = scenario.control_dt
         self.n_steps = max(1, round(spec.duration_s / self.dt))
-        limits = controller_context(scenario, "").steering
+        limits = steering_limits(scenario)
         self.limiter = SteeringLimiter(limits.max_angle, limits.max_rate)
         self.applied = 0.0
 
