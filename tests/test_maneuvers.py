@@ -107,9 +107,14 @@ def test_single_track_step_steer_matches_the_exact_linear_response(step_steer: d
     reference = step_metrics(spec, _linear_run(
         ramp_step(amplitude, spec.steer_start_s, spec.steer_ramp_s),
         spec.speed_m_s, spec.duration_s, spec.sample_time_s), amplitude)
+    # a_y is the period mean extended by half a period (lkbench.vehicle.kinematics), exact
+    # to O(dt^2): here 2e-5 of the steady value at 100 Hz, 0.002 points of an overshoot in %
+    ay_overshoot_tol = 3e-3
     for key, expected in reference.items():
         if key.endswith("time_s"):
             assert values[key] == pytest.approx(expected, abs=1e-3), key
+        elif key == "ay_overshoot_pct":
+            assert values[key] == pytest.approx(expected, abs=ay_overshoot_tol), key
         else:
             assert values[key] == pytest.approx(expected, rel=2e-3, abs=1e-3), key
 

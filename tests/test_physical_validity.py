@@ -115,7 +115,7 @@ def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
     result = cli("run", LANE_STEP, "--plant", "single_track", "-c", "lqr", "-c", "cubic",
                  "--out", str(tmp_path))
     flags = [line for line in result.out.splitlines() if line.startswith("flag: ")]
-    assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 2.12 % of "
+    assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 2 % of "
                                                    "samples (max 1.17 mu*g)")
     rows = pd.DataFrame([
         {"controller": "cubic", "status": "ok", "error": "", "friction_exceeded_fraction": 0.0,

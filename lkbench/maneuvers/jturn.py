@@ -25,7 +25,13 @@ import pandas as pd
 from pydantic import Field, model_validator
 
 from lkbench.errors import LkbenchError
-from lkbench.maneuvers.open_loop import ModelSpec, ramp_step, simulate_open_loop
+from lkbench.maneuvers.open_loop import (
+    ModelSpec,
+    PlantOptions,
+    ramp_step,
+    simulate_open_loop,
+    with_plant_options,
+)
 from lkbench.maneuvers.response import first_crossing
 from lkbench.outputs import check_replaceable, write_directory_atomically
 from lkbench.results import json_safe, write_json
@@ -104,10 +110,15 @@ def metrics(spec: JTurnSpec, run: pd.DataFrame) -> dict[str, float]:
     return result
 
 
-def run_study(name_or_path: str, out_dir: Path) -> dict[str, Any]:
+def run_study(
+    name_or_path: str, out_dir: Path, plant_options: PlantOptions | None = None
+) -> dict[str, Any]:
     """Run every model on every case; write ``out_dir`` atomically (``jturn.json``,
-    Fig. 3 and the time series)."""
+    Fig. 3 and the time series). ``plant_options`` add to the models' options, by plant."""
     spec, path = load_jturn(name_or_path)
+    if plant_options:
+        spec = spec.model_copy(update={"models": with_plant_options(spec.models,
+                                                                    plant_options)})
     vehicle_file = path.parent / spec.vehicle_file if spec.vehicle_file else DEFAULT_VEHICLE_FILE
     check_replaceable(out_dir)
     summary: dict[str, Any] = {

@@ -10,7 +10,7 @@ from the initial path.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ from pydantic import Field
 from lkbench.interfaces import Pose, VehicleState
 from lkbench.outputs import Name
 from lkbench.registry import PlantContext, plant_factory
+from lkbench.scenario.config import assign, parse_override
 from lkbench.validation import StrictModel
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
 
@@ -34,6 +35,27 @@ class ModelSpec(StrictModel):
     """Names the model's files (``lkbench.outputs.Name``)."""
     plant: str = Field(min_length=1)
     options: dict[str, Any] = Field(default_factory=dict)
+
+
+PlantOptions = Mapping[str, Mapping[str, Any]]
+"""Plant name -> options that every model of that plant takes on top of its own."""
+
+
+def plant_options_of(overrides: list[str]) -> dict[str, dict[str, Any]]:
+    """The ``plants.<plant>.<key>=value`` ones of ``--set`` overrides, by plant (the others
+    name scenario keys, which a manoeuvre file does not have)."""
+    options: dict[str, dict[str, Any]] = {}
+    for text in overrides:
+        path, value = parse_override(text)
+        if len(path) >= 3 and path[0] == "plants":
+            assign(options.setdefault(path[1], {}), path[2:], value)
+    return options
+
+
+def with_plant_options(models: list[ModelSpec], options: PlantOptions) -> list[ModelSpec]:
+    """``models`` with ``options[plant]`` set in each model's options (they win)."""
+    return [model.model_copy(update={"options": {**model.options, **options[model.plant]}})
+            if model.plant in options else model for model in models]
 
 
 def simulate_open_loop(

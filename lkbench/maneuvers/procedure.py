@@ -19,7 +19,13 @@ from pydantic import Field, model_validator
 
 from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import VehicleState
-from lkbench.maneuvers.open_loop import ModelSpec, SteeringProfile, simulate_open_loop
+from lkbench.maneuvers.open_loop import (
+    ModelSpec,
+    PlantOptions,
+    SteeringProfile,
+    simulate_open_loop,
+    with_plant_options,
+)
 from lkbench.outputs import check_replaceable, write_directory_atomically
 from lkbench.registry import PlantContext, plant_factory, unknown_plant
 from lkbench.results import write_json
@@ -189,11 +195,13 @@ def check_model_options(maneuver: Maneuver, models: list[ModelSpec]) -> None:
 
 
 def run_maneuver(
-    name_or_path: str, out_dir: Path, plants: list[str] | None = None
+    name_or_path: str, out_dir: Path, plants: list[str] | None = None,
+    plant_options: PlantOptions | None = None,
 ) -> dict[str, Any]:
-    """Run every (selected) model; write ``out_dir`` atomically; return the summary."""
+    """Run every (selected) model; write ``out_dir`` atomically; return the summary.
+    ``plant_options`` add to the models' options, by plant."""
     maneuver = load_maneuver(name_or_path)
-    models = select_models(maneuver, plants)
+    models = with_plant_options(select_models(maneuver, plants), plant_options or {})
     check_model_options(maneuver, models)
     check_replaceable(out_dir)
     summary: dict[str, Any] = {"maneuver": maneuver.spec.name,

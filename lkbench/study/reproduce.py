@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from lkbench.maneuvers.open_loop import PlantOptions, plant_options_of
 from lkbench.outputs import atomic_file, copy_file, output_path, write_text
 from lkbench.registry import default_plant, display_name
 from lkbench.results import versions
@@ -192,12 +193,15 @@ def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def jturn_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
-    """The J-turn (paper Fig. 3) on every model; keeps ``jturn.json`` and Fig. 3."""
+def jturn_table(
+    cache_dir: Path, results_dir: Path, plant_options: PlantOptions | None = None
+) -> pd.DataFrame:
+    """The J-turn (paper Fig. 3) on every model; keeps ``jturn.json`` and Fig. 3.
+    ``plant_options``: options added to every model of a plant (``--set plants.*``)."""
     from lkbench.maneuvers.jturn import run_study
 
     scratch = output_path(cache_dir, "jturn")
-    summary = run_study("jturn", scratch)
+    summary = run_study("jturn", scratch, plant_options)
     for name in ("jturn.json", "fig3_jturn.png"):
         copy_file(scratch / name, output_path(results_dir, "jturn", name))
     rows = [{"case": case, "model": model, **{k: values[k] for k in JTURN_METRICS}}
@@ -206,20 +210,23 @@ def jturn_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def maneuver_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
+def maneuver_table(
+    cache_dir: Path, results_dir: Path, plant_options: PlantOptions | None = None
+) -> pd.DataFrame:
     """Every standard manoeuvre of ``scenarios/maneuvers/`` on its models, as rows
     (maneuver, model, metric, value); keeps each summary.json and its figures.
 
     The values are the manoeuvres' scalar metrics (``flat_metrics``: per-run lists such as
     the sine-with-dwell amplitudes are summarised by their worst values); a pass/fail
-    is 1/0. Scenario overrides (``--set``) do not apply: a manoeuvre file has its own keys.
+    is 1/0. Of the ``--set`` overrides only the plant options apply (``plant_options``, by
+    plant): a manoeuvre file has no scenario keys.
     """
     from lkbench.maneuvers.procedure import flat_metrics, maneuver_names, run_maneuver
 
     rows = []
     for name in maneuver_names():
         scratch = output_path(cache_dir, "maneuvers", name)
-        summary = run_maneuver(name, scratch)
+        summary = run_maneuver(name, scratch, plant_options=plant_options)
         for produced in (scratch / "summary.json", *sorted(scratch.glob("*.png"))):
             copy_file(produced, output_path(results_dir, "maneuvers", name, produced.name))
         rows += [{"maneuver": name, "model": model, "metric": metric,
@@ -255,11 +262,12 @@ def reproduce(
     if "design" in only:
         figures.append(output_path(results_dir, "figures", "fig6_bode.png"))
         tables["design"] = design_table(overrides, figures[-1])
+    plant_options = plant_options_of(overrides or [])
     if "jturn" in only:
-        tables["jturn"] = jturn_table(cache_dir, results_dir)
+        tables["jturn"] = jturn_table(cache_dir, results_dir, plant_options)
         figures.append(output_path(results_dir, "jturn", "fig3_jturn.png"))
     if "maneuvers" in only:
-        tables["maneuvers"] = maneuver_table(cache_dir, results_dir)
+        tables["maneuvers"] = maneuver_table(cache_dir, results_dir, plant_options)
         figures += sorted(output_path(results_dir, "maneuvers").glob("*/*.png"))
     write_tables(tables, output_path(results_dir, "tables"))
     return Reproduction(tables, figures, len(wanted - cached), len(cached))

@@ -30,6 +30,7 @@ from lkbench.interfaces import Pose, VehicleState
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle import tire, validity
 from lkbench.vehicle.context import PlantContext
+from lkbench.vehicle.kinematics import LateralAcceleration
 from lkbench.vehicle.mjcf import WHEELS, build_model, lumped_inertia
 from lkbench.vehicle.params import Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
@@ -55,6 +56,17 @@ SOLVERS = {
     "pgs": mujoco.mjtSolver.mjSOL_PGS,
     "newton": mujoco.mjtSolver.mjSOL_NEWTON,
     "cg": mujoco.mjtSolver.mjSOL_CG,
+}
+INTEGRATORS = {
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+JACOBIANS = {
+    "auto": mujoco.mjtJacobian.mjJAC_AUTO,
+    "dense": mujoco.mjtJacobian.mjJAC_DENSE,
+    "sparse": mujoco.mjtJacobian.mjJAC_SPARSE,
 }
 TABLE_RELAX_S = 0.3
 """Settling time [s] of each point of the steering table (from the settled car)."""
@@ -90,6 +102,13 @@ class MultibodyOptions(StrictModel):
     solver: Literal["pgs", "newton", "cg"] = "pgs"
     """MuJoCo constraint solver. The constraints are equalities only; all three give the
     same J-turn to 1e-6 relative, PGS (dual, 21 rows) is the cheapest at 71 DOF."""
+    integrator: Literal["implicitfast", "implicit", "euler", "rk4"] = "implicitfast"
+    """MuJoCo integrator. The first three are first order in the timestep, ``rk4`` fourth
+    order at about four times the cost (docs/model.md, numerical error)."""
+    jacobian: Literal["auto", "dense", "sparse"] = "auto"
+    """Constraint Jacobian storage (the same answers; only the cost differs)."""
+    solver_iterations: int = Field(default=100, ge=1, le=1000)
+    """Largest number of constraint-solver iterations per physics step."""
     max_rack_travel_m: float = Field(default=0.04, gt=0.0)
     """Rack end stop [m] either way: a command beyond the angle it gives is held there."""
     coast_from_s: float | None = Field(default=None, ge=0.0)
@@ -202,6 +221,9 @@ def _compile(
         min_speed=options.min_speed_m_s,
     )
     model.opt.solver = SOLVERS[options.solver]
+    model.opt.integrator = INTEGRATORS[options.integrator]
+    model.opt.jacobian = JACOBIANS[options.jacobian]
+    model.opt.iterations = options.solver_iterations
     return model
 
 
@@ -313,6 +335,7 @@ class MultibodyPlant:
         self._drive_torque = 0.0
         self._at_lock = False
         self._state: VehicleState | None = None
+        self._ay = LateralAcceleration()
 
     # ------------------------------------------------------------------ protocol
     def reset(self, pose: Pose, speed: float) -> VehicleState:
@@ -353,7 +376,7 @@ class MultibodyPlant:
         self._speed_integral = 0.0
         self._drive_torque = 0.0
         mujoco.mj_forward(m, d)
-        self._state = self._read_state()
+        self._state = self._read_state(None, 0.0)
         return self._state
 
     def step(self, delta: float, dt: float) -> VehicleState:
@@ -379,7 +402,7 @@ class MultibodyPlant:
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         self._check(start)
-        self._state = self._read_state()
+        self._state = self._read_state(self._state, dt)
         self.validate(self._state)
         return self._state
 
@@ -440,22 +463,22 @@ class MultibodyPlant:
             raise RunFailed(f"multibody plant diverged: MuJoCo warning {', '.join(kinds)} "
                             f"in the step from t={start:.3f} s")
 
-    def _read_state(self) -> VehicleState:
+    def _read_state(self, before: VehicleState | None, dt: float) -> VehicleState:
+        """The state now; ``before`` is the state one control period ``dt`` [s] ago (None
+        at reset), from which a_y follows (``lkbench.vehicle.kinematics``)."""
         d = self.data
         r = d.xmat[self._chassis].tolist()
         p = self._cg_local
         adr, dof = self._free_adr[0], self._free_dof[0]
         origin = d.qpos[adr : adr + 3].tolist()
-        vel, acc = d.qvel[dof : dof + 6].tolist(), d.qacc[dof : dof + 6].tolist()
-        omega, alpha = vel[3:], acc[3:]  # body axes
+        vel = d.qvel[dof : dof + 6].tolist()
         cg = _rotate(r, p)
-        v_rel = _rotate(r, _cross(omega, p))
-        tangential, centripetal = _cross(alpha, p), _cross(omega, _cross(omega, p))
-        a_rel = _rotate(r, [a + b for a, b in zip(tangential, centripetal, strict=True)])
+        v_rel = _rotate(r, _cross(vel[3:], p))  # angular velocity in body axes
         yaw = math.atan2(r[3], r[0])
         c, s = math.cos(yaw), math.sin(yaw)
-        vx, vy = vel[0] + v_rel[0], vel[1] + v_rel[1]
-        ax, ay = acc[0] + a_rel[0], acc[1] + a_rel[1]
+        vx_world, vy_world = vel[0] + v_rel[0], vel[1] + v_rel[1]
+        vx, vy = c * vx_world + s * vy_world, -s * vx_world + c * vy_world
+        ay = self._ay.reset() if before is None else self._ay.update(before, vx, vy, yaw, dt)
         angles = _road_wheel_angles(d, self._chassis, self._knuckle_ids)
         extra = dict(zip(LOAD_KEYS, self.tires.fz.tolist(), strict=True))
         extra["steer_fl_rad"], extra["steer_fr_rad"] = angles
@@ -470,10 +493,10 @@ class MultibodyPlant:
             x=origin[0] + cg[0],
             y=origin[1] + cg[1],
             yaw=yaw,
-            vx=c * vx + s * vy,
-            vy=-s * vx + c * vy,
-            yaw_rate=_rotate(r, omega)[2],
-            ay=-s * ax + c * ay,
+            vx=vx,
+            vy=vy,
+            yaw_rate=_rotate(r, vel[3:])[2],
+            ay=ay,
             steer=0.5 * (angles[0] + angles[1]),
             extra=extra,
         )
