@@ -24,6 +24,7 @@ from rich.table import Table
 
 from lkbench._version import __version__
 from lkbench.data import golden_file as shipped_golden_file
+from lkbench.data import tolerances_file as shipped_tolerances_file
 from lkbench.errors import LkbenchError, RunFailed
 from lkbench.outputs import (
     check_output_file,
@@ -57,7 +58,13 @@ from lkbench.sim.runner import (
 )
 from lkbench.study.claims import CLAIM_NOTES, FINDINGS
 from lkbench.study.dask_backend import DaskSubmitter
-from lkbench.study.golden import compare, read_golden, tables_to_json, write_golden
+from lkbench.study.golden import (
+    compare,
+    read_golden,
+    read_tolerances,
+    tables_to_json,
+    write_golden,
+)
 from lkbench.study.report import read_calibration, write_results_doc
 from lkbench.study.reproduce import (
     TABLES,
@@ -361,8 +368,11 @@ def check(
     ] = None,
 ) -> None:
     """Regenerate every metric from scratch and compare with the golden metrics (exit 1 if
-    moved)."""
+    moved beyond a metric's tolerance: tolerances.json next to the golden file, else the
+    shipped one)."""
     golden_path = golden_file if golden_file is not None else shipped_golden_file()
+    beside = golden_path.parent / "tolerances.json"
+    tolerances = read_tolerances(beside if beside.exists() else shipped_tolerances_file())
     unknown = sorted(set(only or ()) - set(TABLES))
     if unknown:
         raise LkbenchError(f"--only: unknown table {unknown[0]!r} (known: {', '.join(TABLES)})")
@@ -371,7 +381,7 @@ def check(
     with tempfile.TemporaryDirectory(prefix="lkbench-check-") as scratch:
         outcome = _reproduce_into(Path(scratch) / "cache", Path(scratch) / "results", workers,
                                   overrides, selected)
-    diffs = compare(tables_to_json(outcome.tables), golden)
+    diffs = compare(tables_to_json(outcome.tables), golden, tolerances)
     if diffs:
         for diff in diffs:
             stdout.print(f"moved: {diff}", markup=False, highlight=False, soft_wrap=True)

@@ -52,6 +52,11 @@ def golden_file() -> Path:
     return _folder("lkbench.data.golden") / "metrics.json"
 
 
+def tolerances_file() -> Path:
+    """The shipped per-metric tolerances of ``lkbench check``."""
+    return _folder("lkbench.data.golden") / "tolerances.json"
+
+
 def paper_dir() -> Path:
     """Folder of the paper's published tables (``table1.csv``, ...), reference data."""
     return _folder("lkbench.data.paper")

@@ -6,6 +6,17 @@ picks the tolerance of its ``value``);
 every other column is a metric. A missing or extra row or metric is a failure, and so is
 a value outside the metric's tolerance |new - golden| <= abs + rel*|golden|. NaN
 (undefined, e.g. a settling time that never settles) equals only NaN.
+
+Tolerances (``tolerances.json`` next to the golden file, written by
+``benchmarks/convergence.py``) cover what varies between correct runs of the same code --
+round-off, another machine's libraries -- measured as the spread between the dense and the
+sparse constraint Jacobian (one discretisation, two linear-algebra paths): per metric,
+rel = ``SAFETY`` x the largest relative spread of a row above the metric's noise level, abs =
+``SAFETY`` x the largest absolute spread of a row at the noise level (``NOISE_RATIO``: a
+value that moves by more than a tenth of itself is numerical noise, e.g. the delta STD of a
+noise-free circle run), never below ``REL_TOL`` and ``DEFAULT_ABS_TOL``. The
+discretisation error (docs/model.md) is systematic, the same on every machine, and so not
+part of a check's tolerance.
 """
 
 from __future__ import annotations
@@ -24,11 +35,29 @@ from lkbench.outputs import write_text
 IDENTITY_COLUMNS = ("controller", "perturbation", "noise", "level", "case", "maneuver", "model",
                     "metric")
 REL_TOL = 1e-5
+SAFETY = 10.0
+NOISE_RATIO = 0.1
 SAMPLED_TIME_SUFFIXES = ("t_s_s", "peak_response_time_s", "peak_time_s")
 """Times read off at a sample (settling times, instants of a peak) move in steps of one
 sample (0.01 s at 100 Hz): their absolute tolerance is ``SAMPLE_TOL``."""
 SAMPLE_TOL = 0.011
 DEFAULT_ABS_TOL = 1e-9
+
+
+Rows = dict[tuple[str, str, str], float | None]
+"""(table, row key, metric) -> value (None: undefined)."""
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """|new - golden| <= absolute + relative * |golden|."""
+
+    absolute: float = DEFAULT_ABS_TOL
+    relative: float = REL_TOL
+
+
+Tolerances = dict[str, Tolerance]
+"""Metric name -> its tolerance; a metric not listed gets ``Tolerance()``."""
 
 
 @dataclass(frozen=True)
@@ -90,20 +119,93 @@ def _key(row: dict[str, Any]) -> str:
     return ", ".join(f"{c}={row[c]}" for c in IDENTITY_COLUMNS if c in row)
 
 
-def _close(metric: str, new: Any, old: Any) -> bool:
+def _metric_of(row: dict[str, Any], column: str) -> str:
+    """The metric a column holds (a long table names it in its ``metric`` column)."""
+    return str(row.get("metric", column)) if column == "value" else column
+
+
+def row_values(tables: dict[str, pd.DataFrame]) -> Rows:
+    """Every numeric cell of ``tables`` by (table, row key, metric)."""
+    values: Rows = {}
+    for table, rows in tables_to_json(tables).items():
+        for row in rows:
+            for column, value in row.items():
+                if column not in IDENTITY_COLUMNS and not isinstance(value, str):
+                    values[table, _key(row), _metric_of(row, column)] = (
+                        None if value is None else float(value))
+    return values
+
+
+def derive_tolerances(default: Rows, other_path: Rows) -> Tolerances:
+    """Per-metric tolerances from the spread between two linear-algebra paths of one
+    discretisation (module docstring)."""
+    spread: dict[str, tuple[float, float]] = {}
+    for (_table, _row, metric), value in default.items():
+        other = other_path.get((_table, _row, metric))
+        if value is None or other is None or not (math.isfinite(value)
+                                                  and math.isfinite(other)):
+            continue
+        relative, absolute = spread.get(metric, (0.0, 0.0))
+        moved = abs(other - value)
+        if moved <= NOISE_RATIO * abs(value):
+            relative = max(relative, moved / abs(value)) if value else relative
+        else:
+            absolute = max(absolute, moved)
+        spread[metric] = (relative, absolute)
+    return {metric: Tolerance(max(_base_absolute(metric), SAFETY * absolute),
+                              max(REL_TOL, SAFETY * relative))
+            for metric, (relative, absolute) in sorted(spread.items())}
+
+
+def _base_absolute(metric: str) -> float:
+    return SAMPLE_TOL if metric.endswith(SAMPLED_TIME_SUFFIXES) else DEFAULT_ABS_TOL
+
+
+def write_tolerances(tolerances: Tolerances, path: Path) -> None:
+    """The tolerances as JSON (metric -> {"abs", "rel"}), written atomically."""
+    data = {m: {"abs": t.absolute, "rel": t.relative} for m, t in tolerances.items()}
+    write_text(path, json.dumps(data, indent=1) + "\n")
+
+
+def read_tolerances(path: Path) -> Tolerances:
+    """A tolerances file; a malformed one is a one-line error naming the file and key."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise LkbenchError(f"{path}: cannot read file ({exc.strerror})") from None
+    except ValueError as exc:
+        raise LkbenchError(f"{path}: not a tolerances file ({str(exc).splitlines()[0]})"
+                           ) from None
+    if not isinstance(data, dict):
+        raise LkbenchError(f"{path}: not a tolerances file (expected an object of metrics)")
+    tolerances: Tolerances = {}
+    for metric, entry in data.items():
+        values = entry if isinstance(entry, dict) else {}
+        parts = [values.get(k) for k in ("abs", "rel")]
+        if set(values) != {"abs", "rel"} or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and v >= 0.0
+                and math.isfinite(v) for v in parts):
+            raise LkbenchError(f"{path}: {metric}: expected {{\"abs\": number >= 0, "
+                               f"\"rel\": number >= 0}}")
+        tolerances[metric] = Tolerance(float(values["abs"]), float(values["rel"]))
+    return tolerances
+
+
+def _close(tolerance: Tolerance, new: Any, old: Any) -> bool:
     if old is None or new is None:
         return old is None and new is None
     if isinstance(old, str) or isinstance(new, str):
         return old == new
-    absolute = SAMPLE_TOL if metric.endswith(SAMPLED_TIME_SUFFIXES) else DEFAULT_ABS_TOL
-    tolerance = absolute + REL_TOL * abs(old)
-    return abs(float(new) - float(old)) <= tolerance
+    return abs(float(new) - float(old)) <= tolerance.absolute + tolerance.relative * abs(old)
 
 
 def compare(
-    new: dict[str, list[dict[str, Any]]], golden: dict[str, list[dict[str, Any]]]
+    new: dict[str, list[dict[str, Any]]], golden: dict[str, list[dict[str, Any]]],
+    tolerances: Tolerances | None = None,
 ) -> list[Difference]:
-    """Every difference between regenerated and golden tables."""
+    """Every difference between regenerated and golden tables (``tolerances`` by metric;
+    a metric without one gets ``Tolerance()``, with ``SAMPLE_TOL`` for sampled times)."""
+    chosen = tolerances or {}
     diffs: list[Difference] = []
     for table in sorted(set(new) | set(golden)):
         if table not in golden or table not in new:
@@ -124,8 +226,12 @@ def compare(
                 if metric not in fresh or metric not in old:
                     side = "regenerated results" if metric not in fresh else "golden file"
                     diffs.append(Difference(table, key, metric, f"metric missing from the {side}"))
-                elif not _close(old.get("metric", metric) if metric == "value" else metric,
-                                fresh[metric], old[metric]):
+                elif not _close(_tolerance(chosen, _metric_of(old, metric)), fresh[metric],
+                                old[metric]):
                     diffs.append(Difference(table, key, metric,
                                             f"{old[metric]} -> {fresh[metric]}"))
     return diffs
+
+
+def _tolerance(tolerances: Tolerances, metric: str) -> Tolerance:
+    return tolerances.get(metric, Tolerance(_base_absolute(metric), REL_TOL))

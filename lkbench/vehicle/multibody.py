@@ -105,8 +105,9 @@ class MultibodyOptions(StrictModel):
     integrator: Literal["implicitfast", "implicit", "euler", "rk4"] = "implicitfast"
     """MuJoCo integrator. The first three are first order in the timestep, ``rk4`` fourth
     order at about four times the cost (docs/model.md, numerical error)."""
-    jacobian: Literal["auto", "dense", "sparse"] = "auto"
-    """Constraint Jacobian storage (the same answers; only the cost differs)."""
+    jacobian: Literal["auto", "dense", "sparse"] = "dense"
+    """Constraint Jacobian storage: the same answers to round-off; dense is 10 % faster for
+    this 71-DOF car with 21 equality rows than the sparse one MuJoCo picks (auto)."""
     solver_iterations: int = Field(default=100, ge=1, le=1000)
     """Largest number of constraint-solver iterations per physics step."""
     max_rack_travel_m: float = Field(default=0.04, gt=0.0)
