@@ -93,18 +93,22 @@ class Sensors:
         return Pose(x, y, yaw)
 
     def measure(
-        self, pose: Pose, speed: float, time: float, steer_applied: float = 0.0
+        self, pose: Pose, speed: float, time: float, steer_applied: float = 0.0,
+        true_geometry: LaneGeometry | None = None,
     ) -> Measurement:
         """Readings at ``time`` [s] for a vehicle at (true) ``pose`` moving at ``speed`` [m/s].
 
         ``steer_applied`` [rad], the road-wheel angle applied over the last period, is
         passed through (the steering actuator reports it, not a sensor of the lane).
+        ``true_geometry``, the lane geometry of ``pose`` at ``time`` if the caller has it,
+        saves projecting the CG again when the sensors are noise-free.
         """
         seen = self.noisy_pose(pose)
         cos_yaw, sin_yaw = math.cos(seen.yaw), math.sin(seen.yaw)
         shift = self.lane.shift(time)
 
-        at_cg = self.lane.geometry(seen, time)
+        at_cg = (true_geometry if true_geometry is not None and seen == pose
+                 else self.lane.geometry(seen, time))
         lateral_cg = -at_cg.offset / math.cos(at_cg.heading_error)
 
         L = self.preview_distance

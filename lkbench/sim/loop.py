@@ -239,8 +239,10 @@ class ClosedLoop:
 
     def _observe(self, state: VehicleState) -> Instant:
         time = self._k * self.dt
-        measurement = self._sensors.measure(state.pose, state.vx, time, self.applied)
-        return Instant(time, state, measurement, self._lane.geometry(state.pose, time))
+        pose = state.pose
+        geometry = self._lane.geometry(pose, time)
+        measurement = self._sensors.measure(pose, state.vx, time, self.applied, geometry)
+        return Instant(time, state, measurement, geometry)
 
 
 def _record_extra(extras: dict[str, np.ndarray], state: VehicleState, k: int, n: int) -> None:

@@ -165,23 +165,33 @@ def _road_wheel_angles(data: mujoco.MjData, chassis: int, knuckles: Sequence[int
     return angles
 
 
-def _loop_gap(data: mujoco.MjData, rows: list[tuple[int, int]], equality_rows: int) -> float:
+@dataclass(frozen=True)
+class _LoopRows:
+    """Where the loop equalities (every equality but the rack drive) sit in ``efc_pos``:
+    ``index`` picks their rows, ``starts`` marks the first row of each in ``index``."""
+
+    index: np.ndarray
+    starts: np.ndarray
+
+
+def _loop_gap(data: mujoco.MjData, rows: _LoopRows) -> float:
     """Largest loop-closure error [m] of ``rows`` (see ``MultibodyPlant.loop_closure_error``)."""
-    residual = data.efc_pos[:equality_rows].tolist()
-    return max(math.sqrt(sum(x * x for x in residual[start : start + size]))
-               for start, size in rows)
+    squares = np.square(data.efc_pos[rows.index])
+    return math.sqrt(float(np.add.reduceat(squares, rows.starts).max()))
 
 
-def _loop_rows(model: mujoco.MjModel, drive: int) -> tuple[list[tuple[int, int]], int]:
-    """(first row, rows) in efc_pos of every equality except ``drive``, and the number
-    of equality rows."""
-    rows, start = [], 0
+def _loop_rows(model: mujoco.MjModel, drive: int) -> _LoopRows:
+    """The loop rows of every equality except ``drive`` (equality rows come first)."""
+    index: list[int] = []
+    starts: list[int] = []
+    first = 0
     for eq in range(model.neq):
         size = EQUALITY_ROWS[mujoco.mjtEq(model.eq_type[eq])]
         if eq != drive:
-            rows.append((start, size))
-        start += size
-    return rows, start
+            starts.append(len(index))
+            index += range(first, first + size)
+        first += size
+    return _LoopRows(np.array(index), np.array(starts))
 
 
 def _knuckles(model: mujoco.MjModel) -> tuple[int, int]:
@@ -265,7 +275,7 @@ def _build(vehicle_path: str, perturbation: Perturbation, options: MultibodyOpti
         )
     weight = lumped_inertia(model).mass * float(np.linalg.norm(model.opt.gravity))
     validity.check_settled(
-        tire.TireOutputs(model, data).fz, weight, _loop_gap(data, *_loop_rows(model, rack_eq)),
+        tire.TireOutputs(model, data).fz, weight, _loop_gap(data, _loop_rows(model, rack_eq)),
         [h - d for h, d in zip(wheel_heights_of(data, model), design, strict=True)], WHEELS,
         limits(vehicle, options))
     settled = data.qpos.copy()
@@ -323,7 +333,7 @@ class MultibodyPlant:
         self._spin_dof = [m.jnt_dofadr[m.joint(f"{w}_spin").id] for w in WHEELS]
         self._drive = [m.actuator(a).id for a in DRIVEN]
         self._wheel_ids = _wheel_ids(m)
-        self._loop_rows, self._equality_rows = _loop_rows(m, self._rack_eq)
+        self._loop_rows = _loop_rows(m, self._rack_eq)
         lumped = lumped_inertia(m)
         self._radius_r = lumped.wheel_centre_height
         total_mass = lumped.mass
@@ -451,7 +461,7 @@ class MultibodyPlant:
         The residual of every loop equality: the gap of each ball joint (connect) and
         the length change of each tie rod (tendon equality); the rack drive is not a loop.
         """
-        return _loop_gap(self.data, self._loop_rows, self._equality_rows)
+        return _loop_gap(self.data, self._loop_rows)
 
     def _check(self, start: float) -> None:
         """Raise RunFailed on any MuJoCo warning in the step from time ``start`` [s] (NaN,
