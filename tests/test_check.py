@@ -27,6 +27,12 @@ def test_check_passes_on_main(cli):
     assert "check passed: 3 rows in 1 tables" in result.out
 
 
+def test_check_passes_on_another_linear_algebra_path(cli):
+    """The sparse constraint Jacobian: the same discretisation, other round-off."""
+    result = cli(*CHECK, "--set", 'plants.multibody.jacobian="sparse"')
+    assert result.code == 0, result.out + result.err
+
+
 def test_check_fails_when_a_vehicle_parameter_moves(cli, tmp_path):
     vehicle = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text()
     assert "cornering_stiffness_front_n_rad = 52000.0" in vehicle

@@ -3,6 +3,7 @@
 import math
 
 import pandas as pd
+import pytest
 
 from lkbench.study.golden import compare, tables_to_json
 
@@ -82,3 +83,41 @@ def test_a_long_table_takes_the_tolerance_of_the_metric_it_names():
     new = {"maneuvers": [dict(r, value=0.57) for r in golden["maneuvers"]]}
     (diff,) = compare(new, golden)  # one sample for a peak instant, not for the 90 % time
     assert "metric=left.yaw_rate_response_time_s" in str(diff)
+
+
+def _rows(values: dict[tuple[str, str], float]) -> dict[tuple[str, str, str], float | None]:
+    return {("table2", row, metric): v for (row, metric), v in values.items()}
+
+
+def test_derived_tolerances_are_relative_above_the_noise_and_absolute_at_it():
+    from lkbench.study.golden import SAFETY, derive_tolerances
+
+    default = _rows({("cubic", "delta_std_deg"): 5.8e-5, ("heading", "delta_std_deg"): 0.2,
+                     ("cubic", "y_e_mean_m"): 0.5})
+    sparse = _rows({("cubic", "delta_std_deg"): 9.0e-5,  # moved by 55 %: numerical noise
+                    ("heading", "delta_std_deg"): 0.2 * (1 + 1e-4),
+                    ("cubic", "y_e_mean_m"): 0.5})
+    tolerances = derive_tolerances(default, sparse)
+    std = tolerances["delta_std_deg"]
+    assert std.absolute == pytest.approx(SAFETY * 3.2e-5)
+    assert std.relative == pytest.approx(SAFETY * 1e-4)
+    assert tolerances["y_e_mean_m"].relative == 1e-5  # identical: the floor REL_TOL
+    # a +55 % noise row passes, a 2 % move of the real value does not
+    golden = {"table2": [{"controller": "cubic", "delta_std_deg": 5.8e-5},
+                         {"controller": "heading", "delta_std_deg": 0.2}]}
+    moved = {"table2": [{"controller": "cubic", "delta_std_deg": 9.0e-5},
+                        {"controller": "heading", "delta_std_deg": 0.204}]}
+    diffs = compare(moved, golden, tolerances)
+    assert [(d.row, d.metric) for d in diffs] == [("controller=heading", "delta_std_deg")]
+
+
+def test_a_malformed_tolerances_file_is_one_line(tmp_path):
+    from lkbench.errors import LkbenchError
+    from lkbench.study.golden import Tolerance, read_tolerances, write_tolerances
+
+    path = tmp_path / "tolerances.json"
+    write_tolerances({"t_s_s": Tolerance(0.011, 1e-5)}, path)
+    assert read_tolerances(path) == {"t_s_s": Tolerance(0.011, 1e-5)}
+    path.write_text('{"t_s_s": {"abs": -1, "rel": 0}}')
+    with pytest.raises(LkbenchError, match=r"tolerances.json: t_s_s: expected"):
+        read_tolerances(path)
