@@ -10,7 +10,9 @@ own folder of ``--out`` (runs are cached there, so an interrupted study resumes)
 
 - ``default``: the plant's defaults (timestep dt = 1 ms, implicitfast, dense Jacobian);
 - ``dt/2``, ``dt/4``: the default integrator at half and a quarter of the step;
-- ``rk4``: MuJoCo's fourth-order Runge-Kutta at dt (an independent, higher-order method);
+- ``rk4``: MuJoCo's fourth-order Runge-Kutta at dt (an independent, higher-order method),
+  on the tables of ``RK4_TABLES`` (Tables 3 and 4 repeat Table 2's runs with other masses,
+  stiffnesses and noise: 66 of the 78 runs, at four times the cost);
 - ``sparse``: the sparse constraint Jacobian at dt -- the same discretisation through other
   linear algebra: the spread between it and ``default`` is the round-off level of a metric
   (what another machine or library build gives), not a discretisation error.
@@ -47,6 +49,7 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "rk4": {"integrator": "rk4"},
     "dt/4": {"timestep_s": DEFAULT_STEP / 4},
 }
+RK4_TABLES = ("table1", "table2", "jturn", "maneuvers")
 RELATIVE_TARGET = 0.005
 FLOORS = {
     "_deg_s": 0.008, "_deg_g": 0.008, "_m_s2": 0.003, "_deg": 0.001, "_m": 0.005,
@@ -78,8 +81,9 @@ def study(setting: str, out: Path, workers: int, only: tuple[str, ...]) -> Rows:
     overrides = [f"plants.multibody.{k}={json.dumps(v)}" for k, v in SETTINGS[setting].items()]
     folder = out / setting.replace("/", "_")
     start = time.perf_counter()
+    tables = tuple(t for t in only if setting != "rk4" or t in RK4_TABLES)
     outcome = reproduce(folder / "cache", folder / "results", workers, overrides or None,
-                        only=only)
+                        only=tables)
     print(f"  {setting}: {time.perf_counter() - start:.0f} s", flush=True)
     return row_values(outcome.tables)
 
@@ -99,16 +103,17 @@ def report(values: dict[str, Rows]) -> tuple[list[str], dict[Cell, float]]:
     failing = []
     for key, fine in quarter.items():
         table, row, metric = key
-        if key not in half or not all(key in values[s] for s in names):
+        present = [s for s in names if key in values[s]]
+        if key not in half or "default" not in present:
             continue
-        if any(v is None or not math.isfinite(v) for v in (values[s][key] for s in names)):
+        if any(v is None or not math.isfinite(v) for v in (values[s][key] for s in present)):
             continue
         reference = 2.0 * fine - half[key]
         cell = Cell(table, row, metric)
         error = abs(values["default"][key] - reference)
         errors[cell] = error
         shown = [f"{_percent(values[s][key], reference):+.3f} % ({values[s][key] - reference:+.2g})"
-                 for s in names]
+                 if s in present else "" for s in names]
         lines.append(f"| {table} | {row} | {metric} | {reference:.6g} | " + " | ".join(shown)
                      + " |")
         if error > max(RELATIVE_TARGET * abs(reference), floor_of(metric)):
