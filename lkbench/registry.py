@@ -167,6 +167,7 @@ PLANTS: Registry[PlantFactory] = Registry(
     "plant",
     "lkbench.plants",
     {
+        "commonroad_mb": "lkbench.vehicle.commonroad:make_commonroad_mb",
         "multibody": "lkbench.vehicle.multibody:make_multibody",
         "single_track": "lkbench.vehicle.single_track:make_single_track",
     },
