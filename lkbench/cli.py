@@ -538,32 +538,42 @@ def _cell_value(value: object) -> str:
 @app.command("leaderboard")
 def leaderboard_command(
     plant: Annotated[
-        str | None, typer.Option(help="plant name; default: the most faithful registered")
+        list[str] | None,
+        typer.Option(help="plant name (repeatable: ranks per plant and their agreement); "
+                          "default: the most faithful registered"),
     ] = None,
     workers: Annotated[
         int | None, typer.Option(min=1, help="parallel processes (default: all cores)")
     ] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
 ) -> None:
-    """Every registered controller on every scenario: OUT/leaderboard.{csv,md}."""
+    """Every registered controller on every scenario: OUT/leaderboard.{csv,md}; on several
+    plants also OUT/ranks.csv and OUT/rank_agreement.csv (Kendall's tau)."""
     from lkbench.study import leaderboard
 
     check_output_folder(out)
     controllers = sorted(CONTROLLERS)
-    chosen_plant = plant or default_plant()
-    for name in controllers:
-        _check_names(chosen_plant, name)
+    plants = list(dict.fromkeys(plant or [default_plant()]))
+    for chosen_plant in plants:
+        for name in controllers:
+            _check_names(chosen_plant, name)
     progress = LazyProgress()
     start = time.perf_counter()
+    cache, jobs, task = (output_path(out, "leaderboard"), workers or os.cpu_count() or 1,
+                         progress.task("leaderboard"))
     try:
-        table = leaderboard.leaderboard(controllers, chosen_plant, output_path(out, "leaderboard"),
-                                        workers or os.cpu_count() or 1,
-                                        progress.task("leaderboard"))
+        if len(plants) == 1:
+            table, agreement = leaderboard.leaderboard(controllers, plants[0], cache, jobs,
+                                                       task), None
+        else:
+            table, agreement = leaderboard.leaderboard_plants(controllers, plants, cache, jobs,
+                                                              task)
     finally:
         progress.close()
-    csv, md = leaderboard.write(table, out)
-    stdout.print(leaderboard.markdown(table), markup=False, highlight=False)
-    stdout.print(f"wrote {csv} and {md} ({time.perf_counter() - start:.1f} s)")
+    paths = leaderboard.write(table, out, agreement)
+    stdout.print(paths[-1].read_text(encoding="utf-8"), markup=False, highlight=False)
+    written = ", ".join(map(str, paths[:-1])) + f" and {paths[-1]}"
+    stdout.print(f"wrote {written} ({time.perf_counter() - start:.1f} s)")
 
 
 @app.command("render")
