@@ -157,7 +157,8 @@ def rank_table(table: pd.DataFrame) -> pd.DataFrame:
     ranks = table.pivot_table(index=["scenario", "controller"], columns="plant", values="rank",
                               sort=False)
     mean = ranks.groupby(level="controller").mean()
-    mean.index = pd.MultiIndex.from_product([["mean rank"], mean.index])
+    mean.index = pd.MultiIndex.from_product([["mean rank"], mean.index],
+                                            names=["scenario", "controller"])
     both = pd.concat([ranks, mean]).reset_index()
     both.columns.name = None
     return both
