@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from lkbench.errors import ConfigError, LkbenchError
+from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import Pose
 from lkbench.registry import PlantContext, plant_factory
 from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, GRAVITY, Perturbation, load_vehicle_params
@@ -98,6 +98,13 @@ def test_rk4_at_the_default_step_has_converged():
     fine = _steady(_plant(timestep_s=0.00025), 3.4 * DELTA, 1.5)
     assert coarse.yaw_rate == pytest.approx(fine.yaw_rate, rel=1e-6)
     assert coarse.y == pytest.approx(fine.y, rel=1e-6)
+
+
+def test_a_spin_ends_the_run():
+    plant = _plant(max_sideslip_deg=0.2)
+    pattern = r"the car spins: sideslip [+-]0\.2° at t=\S+ s \(limit max_sideslip_deg = 0\.2\)"
+    with pytest.raises(RunFailed, match=pattern):
+        _steady(plant, 5.0 * DELTA, 3.0)
 
 
 def test_bad_options_and_speeds_are_one_line_errors():

@@ -58,12 +58,18 @@ ROLL_F, Z_F, ROLL_R, Z_R = 13, 16, 18, 21
 class CommonRoadOptions(StrictModel):
     """Options of the ``commonroad_mb`` plant (scenario table ``[plants.commonroad_mb]``)."""
 
-    timestep_s: float = Field(default=0.001, ge=1e-4, le=0.005)
-    """RK4 step [s]. At 1 ms the J-turn's yaw rate agrees with 0.25 ms to 1e-6 relative;
-    beyond 5 ms the stiff wheel-hop and tire modes are near RK4's stability limit."""
+    timestep_s: float = Field(default=0.002, ge=1e-4, le=0.005)
+    """Longest RK4 step [s], shortened at reset for the wheel-spin mode (``_spin_mode``).
+    At 2 ms the yaw rate of a J-turn and of a 100 deg sine steer at 22 m/s agree with
+    0.25 ms to 1e-7 of its peak (4 ms: 2e-6); 5 ms is near the RK4 limit of the spin mode
+    at 22 m/s."""
     speed_bandwidth_rad_s: float = Field(default=2.0, gt=0.0, le=20.0)
     """Closed-loop bandwidth of the speed PI (critically damped) [rad/s], as the
     multi-body plant's."""
+    max_sideslip_deg: float = Field(default=15.0, gt=0.0, le=90.0)
+    """A run whose sideslip angle of the CG exceeds this [deg] is stopped: the car spins
+    (as on the multi-body plant; CommonRoad's slips divide by wheel speeds that a spin
+    takes to zero)."""
     min_speed_m_s: float = Field(default=5.0, gt=0.0)
     """Below this speed the slips are ill-defined (CommonRoad switches to a kinematic
     model below 0.1 m/s): reset refuses it."""
@@ -164,13 +170,32 @@ class CommonRoadPlant:
         x[STEER] = delta
         n = max(1, math.ceil(dt / self._step - 1e-9))
         h = dt / n
-        for _ in range(n):
-            x = self._rk4(x, h)
+        try:
+            for _ in range(n):
+                x = self._rk4(x, h)
+        except (ArithmeticError, ValueError) as exc:  # a slip or load beyond its formula
+            raise RunFailed(f"commonroad_mb plant diverged in the step from "
+                            f"t={self._time:.3f} s ({type(exc).__name__}: {exc})") from None
         if not all(math.isfinite(v) for v in x):
             raise RunFailed(f"commonroad_mb plant diverged in the step from t={self._time:.3f} s")
         self._x = x
         self._time += dt
-        return self._report()
+        state = self._report()
+        self._check(state)
+        return state
+
+    def _check(self, state: VehicleState) -> None:
+        """Raise RunFailed if the car spins or a wheel lifts off."""
+        when = f"at t={state.time:.3f} s"
+        sideslip = math.atan2(state.vy, state.vx)
+        limit = self.options.max_sideslip_deg
+        if abs(math.degrees(sideslip)) > limit:
+            raise RunFailed(f"commonroad_mb plant: the car spins: sideslip "
+                            f"{math.degrees(sideslip):+.1f}° {when} (limit max_sideslip_deg = "
+                            f"{limit:g})")
+        for key in ISO_LOAD_KEYS:
+            if state.extra[key] <= 0.0:
+                raise RunFailed(f"commonroad_mb plant: wheel {key[3:5]} lifted off {when}")
 
     def _rk4(self, x: list[float], h: float) -> list[float]:
         a = self._accel
