@@ -26,7 +26,10 @@ SPEED = 22.0
 DELTA = math.radians(10.0) / 16.0  # the J-turn's 10 deg case: 0.11 g
 
 
-def _plant(perturbation: Perturbation = Perturbation(), **options: object):
+NOMINAL = Perturbation()
+
+
+def _plant(perturbation: Perturbation = NOMINAL, **options: object):
     nominal = load_vehicle_params(DEFAULT_VEHICLE_FILE)
     return plant_factory("commonroad_mb")(
         PlantContext(DEFAULT_VEHICLE_FILE, nominal, perturbation, options))
@@ -82,10 +85,10 @@ def test_roll_gradient_is_the_quasi_static_roll_balance():
     roll (+6 % here); a wrong sign of CommonRoad's auxiliary roll stiffness is +40 %."""
     plant = _plant()
     p = plant.params
-    l = p.a + p.b
+    wheelbase = p.a + p.b
     axles = [(p.K_sf * p.T_f**2 / 2 - p.K_tsf, p.T_f), (p.K_sr * p.T_r**2 / 2 - p.K_tsr, p.T_r)]
     stiffness = sum(1.0 / (1.0 / k + 2.0 / (p.K_zt * t**2)) for k, t in axles)
-    arm = p.b / l * (p.h_s - p.h_raf) + p.a / l * (p.h_s - p.h_rar)
+    arm = (p.b * (p.h_s - p.h_raf) + p.a * (p.h_s - p.h_rar)) / wheelbase
     load = p.m_s * GRAVITY * arm
     expected = math.degrees(load / (stiffness - load))
     state = _steady(plant, 3.0 * DELTA, 3.0)
@@ -108,9 +111,9 @@ def test_a_spin_ends_the_run():
 
 
 def test_bad_options_and_speeds_are_one_line_errors():
-    with pytest.raises(ConfigError, match="plants.commonroad_mb.timestep"):
+    with pytest.raises(ConfigError, match=r"plants\.commonroad_mb\.timestep"):
         _plant(timestep_s=0.1)
-    with pytest.raises(ConfigError, match="plants.commonroad_mb.typo"):
+    with pytest.raises(ConfigError, match=r"plants\.commonroad_mb\.typo"):
         _plant(typo=1)
     with pytest.raises(LkbenchError, match="below min_speed_m_s"):
         _plant().reset(Pose(0.0, 0.0, 0.0), 2.0)
