@@ -11,9 +11,10 @@ Measures, on one core:
 3. overhead of (2) over (1, with tires), real-time factor of (2);
 4. the plant's own state checks (``lkbench.vehicle.validity``: the wheel travel and the
    check of loop closure, lift-off, travel and spin, once per control step), per control
-   step and as a share of the closed loop's control step;
-5. timestep convergence: J-turn (34 deg) steady yaw rate at the plant's timestep and at
-   half of it.
+   step and as a share of the closed loop's control step.
+
+The numerical error of every metric at these settings is ``benchmarks/convergence.py``'s.
+The machine's load (1-minute average, as ``uptime``) is printed with the figures.
 
 Each timing is the best of ``--repeat`` runs of the process's CPU time
 (``time.process_time``): on a shared machine wall time also counts the time the
@@ -25,14 +26,13 @@ from __future__ import annotations
 import argparse
 import ctypes
 import json
+import os
 import time
 from collections.abc import Callable
 
 import mujoco
 
 from lkbench.interfaces import Pose
-from lkbench.maneuvers.jturn import load_jturn, metrics
-from lkbench.maneuvers.jturn import simulate as simulate_jturn
 from lkbench.scenario.config import load_scenario
 from lkbench.sim.loop import RunSetup, simulate
 from lkbench.vehicle import tire, validity
@@ -107,24 +107,6 @@ def closed_loop_time(repeat: int, clock: Clock) -> tuple[float, int, float]:
     return wall, round(duration / timestep), duration
 
 
-def convergence(options: MultibodyOptions) -> dict[str, float]:
-    """J-turn 34 deg steady yaw rate at the timestep and at half of it."""
-    spec, path = load_jturn("jturn")
-    model = next(m for m in spec.models if m.label == "multibody")
-    rates = {}
-    for dt in (options.timestep_s, options.timestep_s / 2):
-        variant = model.model_copy(update={"options": {**model.options, "timestep_s": dt}})
-        run = simulate_jturn(spec, variant, 34.0, VehicleFile().path, str(path))
-        rates[dt] = metrics(spec, run)["yaw_rate_steady_deg_s"]
-    coarse, fine = rates[options.timestep_s], rates[options.timestep_s / 2]
-    return {
-        "timestep_s": options.timestep_s,
-        "yaw_rate_steady_deg_s": coarse,
-        "yaw_rate_steady_half_timestep_deg_s": fine,
-        "change_pct": 100.0 * (coarse / fine - 1.0),
-    }
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--nstep", type=int, default=5000)
@@ -146,6 +128,8 @@ def main() -> None:
         "clock": "wall" if args.wall else "cpu",
         "timestep_s": options.timestep_s,
         "solver": options.solver,
+        "integrator": options.integrator,
+        "jacobian": options.jacobian,
         "dof": plant.model.nv,
         "raw_mj_step_us": 1e6 * raw,
         "raw_mj_step_steps_per_s": 1.0 / raw,
@@ -155,7 +139,8 @@ def main() -> None:
         "real_time_factor": duration / wall,
         "state_checks_us_per_control_step": 1e6 * checks,
         "state_checks_pct_of_control_step": 100.0 * checks / per_control_step,
-        "convergence": convergence(options),
+        "python_us_per_control_step": 1e6 * (per_step - raw) * round(0.01 / options.timestep_s),
+        "load_average_1min": os.getloadavg()[0],
     }
     if args.json:
         print(json.dumps(results, indent=2))
