@@ -36,7 +36,8 @@ OPTION_TABLES = [
      'controllers.cubc: options of an unknown controller (known: cubic, heading_hinf, lqr, '
      'proposed_hinf, pure_pursuit, stanley, or a plugin MODULE:ATTRIBUTE)'),
     ("plant typo", "\n[plants.multibdy]\ntimestep_s = 0.001\n",
-     "plants.multibdy: options of an unknown plant (known: commonroad_mb, multibody, single_track)"),
+     "plants.multibdy: options of an unknown plant (known: commonroad_mb, multibody, "
+     "single_track)"),
     ("half a plugin name", '\n[controllers."pkg:"]\ngain = 1.0\n',
      'controllers."pkg:": options of an unknown controller'),
 ]
