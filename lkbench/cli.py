@@ -15,23 +15,15 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from lkbench._version import __version__
 from lkbench.data import golden_file as shipped_golden_file
 from lkbench.errors import LkbenchError, RunFailed
-from lkbench.outputs import (
-    check_output_file,
-    check_output_folder,
-    check_replaceable,
-    folder_name,
-    output_path,
-)
 from lkbench.registry import (
     CONTROLLERS,
     PLANTS,
@@ -42,32 +34,18 @@ from lkbench.registry import (
     unknown_controller,
     unknown_plant,
 )
-from lkbench.results import json_safe
-from lkbench.scenario.config import SCENARIO_DIR, check_seed, load_scenario, scenario_names
-from lkbench.sim.loop import ProgressCallback, resolve_setup
-from lkbench.sim.metrics import friction_flag
-from lkbench.sim.runner import (
-    RunResult,
-    comparison_path,
-    metrics_table,
-    run_folder,
-    run_one,
-    write_comparison,
-    write_run,
-)
-from lkbench.study.claims import CLAIM_NOTES, FINDINGS
-from lkbench.study.dask_backend import DaskSubmitter
-from lkbench.study.golden import compare, read_golden, tables_to_json, write_golden
-from lkbench.study.report import read_calibration, write_results_doc
-from lkbench.study.reproduce import (
-    TABLES,
-    Reproduction,
-    load_paper_sweeps,
-    reproduce,
-    reproduce_header,
-)
-from lkbench.study.sweep import run_sweep, sweep_folder
-from lkbench.study.sweep_spec import SWEEP_DIR, load_sweep
+from lkbench.study.table_names import TABLES
+
+if TYPE_CHECKING:
+    from rich.progress import Progress, TaskID
+
+    from lkbench.sim.loop import ProgressCallback
+    from lkbench.sim.runner import RunResult
+    from lkbench.study.reproduce import Reproduction
+
+# Everything else (the simulation, tables and figures: numpy, scipy, pandas, matplotlib,
+# MuJoCo; and pydantic) is imported by the commands that use it, so that --help and list
+# start quickly (tests/test_cli.py).
 
 app = typer.Typer(
     help="lkbench: a benchmark for lateral (lane-keeping) control of cars.",
@@ -130,6 +108,8 @@ class LazyProgress:
         if self._progress is None:
             if time.perf_counter() - self._started < self.DELAY_S:
                 return
+            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
             self._progress = Progress(
                 TextColumn("{task.description}"), BarColumn(), TimeRemainingColumn(),
                 console=stderr, transient=True,
@@ -150,6 +130,8 @@ def _format(value: float) -> str:
 
 def print_metrics_table(results: list[RunResult], title: str, failed: list[str]) -> None:
     """Metrics as rows, controllers as columns; a failed run shows as a "failed" column."""
+    from lkbench.sim.runner import metrics_table
+
     table = Table(title=title)
     frame = metrics_table(results)
     table.add_column("metric")
@@ -183,6 +165,19 @@ def run(
 ) -> None:
     """Run a scenario in closed loop and write DIR/<scenario>/<plant>/<controller>/ (and
     DIR/<scenario>/<plant>/comparison.png when several controllers run)."""
+    from lkbench.outputs import check_output_folder, check_replaceable
+    from lkbench.results import json_safe
+    from lkbench.scenario.config import check_seed, load_scenario
+    from lkbench.sim.loop import resolve_setup
+    from lkbench.sim.metrics import friction_flag
+    from lkbench.sim.runner import (
+        comparison_path,
+        run_folder,
+        run_one,
+        write_comparison,
+        write_run,
+    )
+
     check_seed(seed)
     check_output_folder(out)
     _allow_plugins(allow_plugins)
@@ -265,6 +260,11 @@ def sweep(
     allow_plugins: AllowPlugins = False,
 ) -> None:
     """Run every point of a sweep in parallel; resumes where an earlier invocation stopped."""
+    from lkbench.outputs import check_output_folder
+    from lkbench.study.dask_backend import DaskSubmitter
+    from lkbench.study.sweep import run_sweep, sweep_folder
+    from lkbench.study.sweep_spec import load_sweep
+
     check_output_folder(out)
     _allow_plugins(allow_plugins)
     loaded = load_sweep(file, sorted(CONTROLLERS))
@@ -322,6 +322,12 @@ def reproduce_command(
 ) -> None:
     """Regenerate the paper's Tables 1-4, the J-turn, the designs and the standard
     manoeuvres in OUT (default ./results) and the Markdown report."""
+    from lkbench.outputs import check_output_file, check_output_folder
+    from lkbench.study.claims import CLAIM_NOTES, FINDINGS
+    from lkbench.study.golden import write_golden
+    from lkbench.study.report import read_calibration, write_results_doc
+    from lkbench.study.reproduce import reproduce_header
+
     report_file = report if report is not None else out / "results.md"
     check_output_folder(out)
     check_output_folder(cache, "--cache")
@@ -362,6 +368,8 @@ def check(
 ) -> None:
     """Regenerate every metric from scratch and compare with the golden metrics (exit 1 if
     moved)."""
+    from lkbench.study.golden import compare, read_golden, tables_to_json
+
     golden_path = golden_file if golden_file is not None else shipped_golden_file()
     unknown = sorted(set(only or ()) - set(TABLES))
     if unknown:
@@ -385,6 +393,8 @@ def _reproduce_into(
     cache: Path, results: Path, workers: int | None, overrides: list[str] | None,
     only: tuple[str, ...] = TABLES,
 ) -> Reproduction:
+    from lkbench.study.reproduce import load_paper_sweeps, reproduce
+
     for sweep_ in load_paper_sweeps(overrides):
         for run_ in sweep_.runs:
             _check_names(run_.plant or default_plant(), run_.controller)
@@ -403,6 +413,7 @@ def jturn_command(
 ) -> None:
     """Open-loop J-turn on every model (paper Fig. 3): DIR/jturn/{jturn.json, fig3_jturn.png}."""
     from lkbench.maneuvers.jturn import run_study
+    from lkbench.outputs import check_output_folder, folder_name, output_path
 
     check_output_folder(out)
     target = output_path(out, folder_name(Path(scenario).stem))
@@ -431,6 +442,7 @@ def maneuver_command(
     """A standard test procedure (ISO 7401, ISO 4138, sine with dwell) on its models:
     DIR/<name>/{summary.json, CSVs, figures}."""
     from lkbench.maneuvers.procedure import flat_metrics, run_maneuver
+    from lkbench.outputs import check_output_folder, folder_name, output_path
 
     check_output_folder(out)
     _allow_plugins(allow_plugins)
@@ -467,6 +479,8 @@ def design_command(
     as_json: Annotated[bool, typer.Option("--json", help="print the report as JSON")] = False,
 ) -> None:
     """Design an H∞ controller: γ_opt, γ, order, poles, verified H∞ norm; write Fig. 6."""
+    from lkbench.outputs import check_output_folder, output_path
+    from lkbench.scenario.config import load_scenario
     from lkbench.study import design
 
     check_output_folder(out)
@@ -546,6 +560,7 @@ def leaderboard_command(
     out: Annotated[Path, typer.Option(help="output directory")] = Path("runs"),
 ) -> None:
     """Every registered controller on every scenario: OUT/leaderboard.{csv,md}."""
+    from lkbench.outputs import check_output_folder, output_path
     from lkbench.study import leaderboard
 
     check_output_folder(out)
@@ -580,6 +595,7 @@ def render_command(
     ),
 ) -> None:
     """Offscreen video of a multibody run with its target lane (see docs/render.md)."""
+    from lkbench.outputs import check_output_file, output_path
     from lkbench.replay.render import (
         RenderOptions,
         check_frame_count,
@@ -610,13 +626,12 @@ def render_command(
 @app.command("list")
 def list_names() -> None:
     """List the scenarios, plants and controllers that are available."""
-    from lkbench.maneuvers.procedure import maneuver_names
+    from lkbench.scenario.names import maneuver_names, scenario_names, study_names, sweep_names
 
     stdout.print("scenarios:   " + ", ".join(scenario_names()))
-    studies = sorted(set(p.stem for p in SCENARIO_DIR.glob("*.toml")) - set(scenario_names()))
-    stdout.print("J-turns:     " + ", ".join(studies) + "  (lkbench jturn NAME)")
+    stdout.print("J-turns:     " + ", ".join(study_names()) + "  (lkbench jturn NAME)")
     stdout.print("manoeuvres:  " + ", ".join(maneuver_names()) + "  (lkbench maneuver NAME)")
-    stdout.print("sweeps:      " + ", ".join(sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))))
+    stdout.print("sweeps:      " + ", ".join(sweep_names()))
     stdout.print("plants:      " + ", ".join(sorted(PLANTS)))
     stdout.print("controllers: " + ", ".join(sorted(CONTROLLERS)))
 

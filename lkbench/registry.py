@@ -18,14 +18,16 @@ import re
 import warnings
 from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import entry_points
-from typing import Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
-from lkbench.control.context import ControllerContext
 from lkbench.errors import ConfigError, LkbenchError
 from lkbench.interfaces import Controller, Plant
-from lkbench.scenario.config import Scenario, dotted
 from lkbench.user_code import guarded
-from lkbench.vehicle.context import PlantContext
+
+if TYPE_CHECKING:  # imported on first use (``__getattr__``): listing names stays cheap
+    from lkbench.control.context import ControllerContext
+    from lkbench.scenario.config import Scenario
+    from lkbench.vehicle.context import PlantContext
 
 __all__ = [
     "CONTROLLERS",
@@ -52,8 +54,8 @@ __all__ = [
     "unknown_plant",
 ]
 
-ControllerFactory = Callable[[ControllerContext], Controller]
-PlantFactory = Callable[[PlantContext], Plant]
+ControllerFactory = Callable[["ControllerContext"], Controller]
+PlantFactory = Callable[["PlantContext"], Plant]
 FactoryT = TypeVar("FactoryT", bound=Callable[..., Any])
 
 _CONTROLLER_METHODS = ("reset", "update")
@@ -279,6 +281,8 @@ def check_option_tables(scenario: Scenario) -> None:
     """Every ``[plants.NAME]`` and ``[controllers.NAME]`` table of ``scenario`` names a
     registered plant or controller, or a plugin ``module:attribute`` (not imported here);
     else a ConfigError naming the table, so that a misspelt name is not silently unused."""
+    from lkbench.scenario.config import dotted
+
     for kind, tables, registry in (("plant", scenario.spec.plants, PLANTS),
                                    ("controller", scenario.spec.controllers, CONTROLLERS)):
         for name in tables:
@@ -327,3 +331,15 @@ def _check_methods(obj: object, kind: str, name: str, methods: tuple[str, ...]) 
     if problem:
         raise LkbenchError(problem)
 
+
+
+_CONTEXTS = {"ControllerContext": "lkbench.control.context",
+             "PlantContext": "lkbench.vehicle.context"}
+
+
+def __getattr__(name: str) -> Any:
+    """The contexts a factory receives, imported on first use (they pull in the vehicle
+    model), so that importing the registry to list names does not."""
+    if name in _CONTEXTS:
+        return getattr(importlib.import_module(_CONTEXTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

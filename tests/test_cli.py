@@ -109,6 +109,43 @@ def test_list_names_scenarios_plants_controllers(cli):
     assert "lane_change" in result.out and "single_track" in result.out and "cubic" in result.out
 
 
+NUMERICAL_STACK = {"matplotlib", "pandas", "scipy", "numpy", "mujoco"}
+"""What a command imports only when it simulates, tabulates or draws."""
+
+
+def _cli_in_fresh_process(*args: str) -> tuple[str, set[str]]:
+    """Stdout of ``lkbench ARGS`` run in a new interpreter, and the top-level packages it
+    imported (by ``sys.modules``)."""
+    script = (
+        "import json, sys\n"
+        f"sys.argv = ['lkbench', *{list(args)!r}]\n"
+        "import lkbench.cli\n"
+        "if len(sys.argv) > 1:\n"
+        "    try:\n"
+        "        lkbench.cli.main()\n"
+        "    except SystemExit as exc:\n"
+        "        assert exc.code in (0, None), exc.code\n"
+        "print(json.dumps(sorted({name.split('.')[0] for name in sys.modules})))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          check=True)
+    *output, modules = proc.stdout.splitlines()
+    return "\n".join(output), set(json.loads(modules))
+
+
+def test_importing_the_cli_imports_no_numerical_stack():
+    _, modules = _cli_in_fresh_process()
+    assert "lkbench" in modules and "typer" in modules
+    assert not modules & NUMERICAL_STACK, sorted(modules & NUMERICAL_STACK)
+
+
+@pytest.mark.parametrize("args", [("--help",), ("list",), ("--version",)])
+def test_help_list_and_version_import_no_numerical_stack(args):
+    out, modules = _cli_in_fresh_process(*args)
+    assert out.strip()  # the command did print its text
+    assert not modules & NUMERICAL_STACK, sorted(modules & NUMERICAL_STACK)
+
+
 def test_console_script_entry_point(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "lkbench", "run", "nope"], capture_output=True, text=True)

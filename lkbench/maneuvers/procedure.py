@@ -23,13 +23,12 @@ from lkbench.maneuvers.open_loop import ModelSpec, SteeringProfile, simulate_ope
 from lkbench.outputs import check_replaceable, write_directory_atomically
 from lkbench.registry import PlantContext, plant_factory, unknown_plant
 from lkbench.results import write_json
-from lkbench.scenario.config import SCENARIO_DIR, resolve_named_file
+from lkbench.scenario.names import MANEUVER_DIR, maneuver_names, resolve_named_file
 from lkbench.validation import StrictModel, read_toml, validate
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.vehicle_file import resolve_vehicle_file
 
 Positive = Annotated[float, Field(gt=0)]
-MANEUVER_DIR = SCENARIO_DIR / "maneuvers"
 BOTH_PLANTS = (
     ModelSpec(label="multibody", plant="multibody"),
     ModelSpec(label="single_track", plant="single_track"),
@@ -135,11 +134,6 @@ PROCEDURES: dict[str, Procedure] = {}
 
 def register_procedure(name: str, schema: type[ProcedureSpec], run: ProcedureRun) -> None:
     PROCEDURES[name] = Procedure(schema, run)
-
-
-def maneuver_names() -> list[str]:
-    """The manoeuvre files shipped in ``scenarios/maneuvers/``."""
-    return sorted(p.stem for p in MANEUVER_DIR.glob("*.toml"))
 
 
 def load_maneuver(name_or_path: str) -> Maneuver:

@@ -19,10 +19,10 @@ from typing import Annotated, Any, Literal
 import tomli_w
 from pydantic import Field, model_validator
 
-from lkbench.data import scenario_dir
 from lkbench.errors import ConfigError, LkbenchError
 from lkbench.outputs import Name
 from lkbench.scenario.double_lane_change import DoubleLaneChange, layout
+from lkbench.scenario.names import SCENARIO_DIR, resolve_named_file, scenario_names
 from lkbench.scenario.road import Arc, Clothoid, Line, Road, RoadPoint, Segment, Shift, chain
 from lkbench.scenario.sensors import LaneReference
 from lkbench.validation import (
@@ -37,9 +37,6 @@ from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.footprint import load_footprint
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.vehicle_file import resolve_vehicle_file
-
-SCENARIO_DIR = scenario_dir()
-"""Folder of the scenario files shipped with lkbench (names resolve here)."""
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -354,31 +351,9 @@ def check_seed(seed: int | None, where: str = "--seed") -> int | None:
     return seed
 
 
-def resolve_named_file(name_or_path: str, folder: Path, kind: str, known: list[str]) -> Path:
-    """A file given by name (``folder/<name>.toml``) or by path; else a one-line error."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        return path
-    candidate = folder / f"{name_or_path}.toml"
-    if candidate.exists():
-        return candidate
-    shown = ", ".join(known) or "none"
-    raise LkbenchError(f"unknown {kind} {name_or_path!r} (known: {shown}; or give a path)")
-
-
 def resolve_scenario_path(name_or_path: str) -> Path:
     """A scenario given by name (a file in ``scenarios/``) or by path."""
     return resolve_named_file(name_or_path, SCENARIO_DIR, "scenario", scenario_names())
-
-
-CLOSED_LOOP_TABLES = ("road", "double_lane_change")
-"""A scenario file has one of these tables; other files in ``scenarios/`` are studies."""
-
-
-def scenario_names() -> list[str]:
-    """The closed-loop scenarios in ``scenarios/`` (files with a road-defining table)."""
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")
-                  if any(table in read_toml(p) for table in CLOSED_LOOP_TABLES))
 
 
 KeyPath = tuple[str, ...]

@@ -28,6 +28,7 @@ from lkbench.study.sweep import (
 )
 from lkbench.study.sweep import timeseries_path as stored_timeseries
 from lkbench.study.sweep_spec import Sweep, load_sweep
+from lkbench.study.table_names import TABLE_SWEEPS, TABLES
 from lkbench.study.tables import (
     MASS_KEY,
     PAPER_CONTROLLERS,
@@ -68,16 +69,6 @@ class Reproduction:
 
 def load_paper_sweeps(overrides: list[str] | None = None) -> list[Sweep]:
     return [load_sweep(name, list(PAPER_CONTROLLERS), overrides) for name in PAPER_SWEEPS]
-
-
-TABLE_SWEEPS = {
-    "table1": ("paper_lane_change",),
-    "table2": ("paper_circle",),
-    "table3": ("paper_mass", "paper_cornering"),
-    "table4": ("paper_circle", "paper_noise"),
-}
-"""The sweeps each table is built from."""
-TABLES = (*TABLE_SWEEPS, "design", "jturn", "maneuvers")
 
 
 def build_tables(

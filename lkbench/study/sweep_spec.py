@@ -41,7 +41,6 @@ from lkbench.errors import ConfigError, LkbenchError
 from lkbench.outputs import Name
 from lkbench.registry import check_option_tables
 from lkbench.scenario.config import (
-    SCENARIO_DIR,
     KeyPath,
     Scenario,
     Seed,
@@ -49,13 +48,12 @@ from lkbench.scenario.config import (
     dotted,
     leaves,
     parse_override,
-    resolve_named_file,
     resolve_scenario_path,
     scenario_from_dict,
 )
+from lkbench.scenario.names import SWEEP_DIR, resolve_named_file, sweep_names
 from lkbench.validation import StrictModel, read_toml, tomllib, validate
 
-SWEEP_DIR = SCENARIO_DIR / "sweeps"
 MAX_RUNS = 100_000
 """Most runs in one sweep: points x controllers x seeds (docs/limits.md)."""
 OWN_KEYS = {"seed": "seeds", "controller": "controllers"}
@@ -201,8 +199,7 @@ def run_id(scenario: Scenario, controller: str, plant: str | None, seed: int) ->
 
 def resolve_sweep_path(name_or_path: str) -> Path:
     """A sweep given by name (a file in ``scenarios/sweeps/``) or by path."""
-    known = sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))
-    return resolve_named_file(name_or_path, SWEEP_DIR, "sweep", known)
+    return resolve_named_file(name_or_path, SWEEP_DIR, "sweep", sweep_names())
 
 
 def load_sweep(
