@@ -30,6 +30,11 @@ seeds = [0, 1]
 """
 
 
+# pytest-xdist runs this module on one worker, so that its module-scoped fixtures (seconds
+# each) are built once, not once per worker (pyproject.toml: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("dask")
+
+
 @pytest.fixture(scope="module")
 def cluster():
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

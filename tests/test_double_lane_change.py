@@ -52,6 +52,11 @@ def test_scenario_gates_come_from_the_vehicle_width():
     assert course.gates[1].width == pytest.approx(1.2 * W + 0.25)
 
 
+# pytest-xdist runs this module on one worker, so that its module-scoped fixtures (seconds
+# each) are built once, not once per worker (pyproject.toml: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("double_lane_change")
+
+
 @pytest.fixture(scope="module", params=["single_track", "multibody"])
 def pass_at_80(request):
     scenario = load_scenario("iso3888_1")

@@ -41,9 +41,10 @@ settings.register_profile("thorough", max_examples=10 * EXAMPLES, deadline=None,
                                                  HealthCheck.function_scoped_fixture])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
-ESCAPES = ("/tmp/lkbench-fuzz-escape", "../escape", "../../escape", "..", "/", ".", "",
-           "a/../../../escape")
-"""Path-like strings a mutation may put anywhere (names, files, keys)."""
+ESCAPES = (f"/tmp/lkbench-fuzz-escape-{os.getpid()}", "../escape", "../../escape", "..", "/",
+           ".", "", "a/../../../escape")
+"""Path-like strings a mutation may put anywhere (names, files, keys); the absolute one is
+this process's own, so that parallel test processes never clear or see each other's."""
 NASTY_TEXT = (*ESCAPES, "x" * 300, "nul\x00byte", "ünïcode", "tab\there", "new\nline",
               "$(touch pwned)", "`id`", "C:\\windows", "evil:X", "os:system", "cubic",
               "single_track", "lane_change", "-", "--out", "nan", "inf", "1e309", "0x10")
@@ -118,7 +119,7 @@ text_edits = st.lists(st.tuples(st.floats(0, 1), st.sampled_from(
     max_size=2)
 overrides = st.lists(st.tuples(st.sampled_from(KEYS), st.one_of(
     st.sampled_from(("1", "-1", "0", "nan", "inf", "1e9", "1e-300", '"x"', "[1, 2]", "{a = 1}",
-                     "true", "", "=", "[[", '"evil:X"', '"../x"', '"/tmp/lkbench-fuzz-escape"',
+                     "true", "", "=", "[[", '"evil:X"', '"../x"', f'"{ESCAPES[0]}"',
                      "'single_track'", '"cubic"')), st.text(max_size=10))), max_size=3)
 
 

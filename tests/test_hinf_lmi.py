@@ -18,6 +18,11 @@ PREVIEW = 10.0
 DT = 0.01
 
 
+# pytest-xdist runs this module on one worker, so that its module-scoped fixtures (seconds
+# each) are built once, not once per worker (pyproject.toml: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("hinf_lmi")
+
+
 @pytest.fixture(scope="module")
 def vehicle():
     return load_vehicle_params()

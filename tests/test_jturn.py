@@ -11,6 +11,10 @@ import pytest
 from lkbench.maneuvers.jturn import check_agreement, run_study
 from lkbench.vehicle.params import load_vehicle_params
 
+# pytest-xdist runs this module on one worker, so that its module-scoped fixtures (seconds
+# each) are built once, not once per worker (pyproject.toml: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("jturn")
+
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:

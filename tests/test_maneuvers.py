@@ -88,6 +88,11 @@ def test_step_characteristics_match_second_order_closed_forms() -> None:
 
 
 # ---------------------------------------------------------------- ISO 7401 step steer
+# pytest-xdist runs this module on one worker, so that its module-scoped fixtures (seconds
+# each) are built once, not once per worker (pyproject.toml: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("maneuvers")
+
+
 @pytest.fixture(scope="module")
 def step_steer(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     return run_maneuver("iso7401_step_steer", tmp_path_factory.mktemp("step") / "out")

@@ -30,6 +30,11 @@ FRAMES = 15  # t = 0.0, 0.1, ..., 1.4 (the last sample is at 1.49 s)
 SMALL = ("--fps", str(FPS), "--width", "160", "--height", "96")
 
 
+# pytest-xdist runs this module on one worker, so that its module-scoped fixtures (seconds
+# each) are built once, not once per worker (pyproject.toml: --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("render")
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> Path:
     """A short multibody and a short single-track lane change (cubic controller)."""
