@@ -69,7 +69,7 @@ def _shift_frame(overshoot: float) -> pd.DataFrame:
     return pd.DataFrame({
         "time_s": t, "x_m": x, "y_m": y, "lane_offset_m": y - road, "lane_station_m": x,
         "lane_curvature_1_m": np.where((x > 50.0) & (x < 80.0), 0.01, 0.0),
-        "steer_rad": np.zeros_like(t), "yaw_rate_rad_s": np.zeros_like(t),
+        "steer_applied_rad": np.zeros_like(t), "yaw_rate_rad_s": np.zeros_like(t),
         "ay_m_s2": np.zeros_like(t)})
 
 

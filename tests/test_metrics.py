@@ -14,7 +14,7 @@ def _frame(t, offset, steer=None, yaw_rate=None, ay=None, curvature=None, statio
     zeros = np.zeros(n)
     return pd.DataFrame({
         "time_s": t, "lane_offset_m": offset,
-        "steer_rad": zeros if steer is None else steer,
+        "steer_applied_rad": zeros if steer is None else steer,
         "yaw_rate_rad_s": zeros if yaw_rate is None else yaw_rate,
         "ay_m_s2": zeros if ay is None else ay,
         "lane_curvature_1_m": zeros if curvature is None else curvature,

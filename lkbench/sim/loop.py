@@ -39,9 +39,10 @@ state of that time's row of the time series (before the step that follows it).""
 
 BASE_COLUMNS = (
     "time_s", "x_m", "y_m", "yaw_rad", "vx_m_s", "vy_m_s", "yaw_rate_rad_s", "ay_m_s2",
-    "steer_cmd_rad", "steer_rad", "lane_station_m", "lane_offset_m", "lane_curvature_1_m",
-    "lane_shift_m", "heading_error_rad", "meas_lateral_offset_cg_m", "meas_yaw_error_cg_rad",
-    "meas_preview_offset_m", "meas_preview_yaw_error_rad", "meas_target_heading_rad",
+    "steer_cmd_rad", "steer_applied_rad", "steer_rad", "lane_station_m", "lane_offset_m",
+    "lane_curvature_1_m", "lane_shift_m", "heading_error_rad", "meas_lateral_offset_cg_m",
+    "meas_yaw_error_cg_rad", "meas_preview_offset_m", "meas_preview_yaw_error_rad",
+    "meas_target_heading_rad",
 )  # fmt: skip
 
 
@@ -204,15 +205,16 @@ class ClosedLoop:
                                f"{self.n_steps} steps; reset() starts another")
         k, t, lane, log = self._k, self.now.time, self._lane, self._log
         state, geometry, measurement = self.now.state, self.now.geometry, self.now.measurement
+        self.applied = self.limiter.apply(command, self.dt)
         log[k] = (
             t, state.x, state.y, state.yaw, state.vx, state.vy, state.yaw_rate, state.ay,
-            command, state.steer, geometry.station, geometry.offset, geometry.curvature,
+            command, self.applied, state.steer, geometry.station, geometry.offset,
+            geometry.curvature,
             lane.shift(t), geometry.heading_error, measurement.lateral_offset_cg,
             measurement.yaw_error_cg, measurement.preview_offset, measurement.preview_yaw_error,
             measurement.target_heading,
         )  # fmt: skip
         _record_extra(self._extras, state, k, self.n_steps)
-        self.applied = self.limiter.apply(command, self.dt)
         state = self.plant.step(self.applied, self.dt)
         _check_finite(state, self.plant_name, t + self.dt)
         self._k += 1

@@ -2,7 +2,8 @@
 
 Definitions (docs/metrics.md gives the reasoning):
 
-- ``delta_max_deg``: max |road-wheel angle| over the run.
+- ``delta_max_deg``: max |road-wheel angle| over the run: the steering input, the command
+  after the steering limits (``steer_applied_rad``), not the multi-body wheels' response.
 - ``yaw_rate_max_deg_s``: max |yaw rate| over the run.
 - ``a_y_max_m_s2``: max |lateral acceleration| of the CG over the run.
 - A *lane change* is a lane step (``[lane_step]``) or, without one, a road with exactly
@@ -17,7 +18,7 @@ Definitions (docs/metrics.md gives the reasoning):
 - ``y_e_max_m``: reading ``overshoot`` (default on a lane change): overshoot of the CG
   past the new lane (0 if none); reading ``tracking_error`` (default otherwise): max
   |lateral offset from the target lane| after the event.
-- ``delta_std_deg``, ``y_e_mean_m``: standard deviation of the road-wheel angle and mean
+- ``delta_std_deg``, ``y_e_mean_m``: standard deviation of the steering input and mean
   lateral offset of the CG over the steady window (lane station >= ``steady_from_m``);
   the offset is signed positive towards the *outside* of the curve.
 - On a gated course (ISO 3888-1): ``lkbench.scenario.gates.gate_metrics`` (gates passed,
@@ -84,7 +85,7 @@ class MetricSettings:
 def compute_metrics(frame: pd.DataFrame, settings: MetricSettings) -> dict[str, float]:
     """All applicable metrics of one run; names carry their units."""
     offset = frame["lane_offset_m"].to_numpy()
-    steer = frame["steer_rad"].to_numpy()
+    steer = frame["steer_applied_rad"].to_numpy()
     metrics = {
         "delta_max_deg": math.degrees(float(np.max(np.abs(steer)))),
         "yaw_rate_max_deg_s": math.degrees(float(np.max(np.abs(frame["yaw_rate_rad_s"])))),
