@@ -21,7 +21,10 @@ The converged reference of each metric is the Richardson extrapolation of the fi
 integrator, 2 v(dt/4) - v(dt/2); the ``rk4`` column checks it. Each setting is printed as
 its change against the reference, relative (%) and absolute. A metric passes when the
 default is within 0.5 % of the reference or within the metric's absolute floor
-(``FLOORS``, by unit); the table lists every metric that does not.
+(``FLOORS``, by unit) -- for a mean over noise seeds (Table 4) the floor is also its
+statistical resolution, two standard errors of the mean over the seeds; the seeds' spread
+itself (``*_sd``) is listed but not judged. The table lists every metric that does not
+pass. Each setting's values are kept in its folder (``rows.json``): ``--rerun`` recomputes.
 
 ``--tolerances FILE`` writes the golden tolerances that ``lkbench check`` reads
 (``lkbench.study.golden.derive_tolerances``) from the measured errors.
@@ -33,7 +36,6 @@ import argparse
 import json
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -63,13 +65,6 @@ period (times are read off at samples); pct: 0.01 percentage points."""
 SKIPPED_TABLES = ("design",)
 
 
-@dataclass(frozen=True)
-class Cell:
-    table: str
-    row: str
-    metric: str
-
-
 def floor_of(metric: str) -> float:
     for suffix in sorted(FLOORS, key=len, reverse=True):
         if metric.endswith(suffix):
@@ -77,15 +72,29 @@ def floor_of(metric: str) -> float:
     return 0.0
 
 
-def study(setting: str, out: Path, workers: int, only: tuple[str, ...]) -> Rows:
+def study(setting: str, out: Path, workers: int, only: tuple[str, ...], rerun: bool) -> Rows:
     overrides = [f"plants.multibody.{k}={json.dumps(v)}" for k, v in SETTINGS[setting].items()]
     folder = out / setting.replace("/", "_")
+    kept = folder / "rows.json"
+    if kept.exists() and not rerun:
+        return {tuple(key): value for key, value in json.loads(kept.read_text())}
     start = time.perf_counter()
     tables = tuple(t for t in only if setting != "rk4" or t in RK4_TABLES)
     outcome = reproduce(folder / "cache", folder / "results", workers, overrides or None,
                         only=tables)
     print(f"  {setting}: {time.perf_counter() - start:.0f} s", flush=True)
-    return row_values(outcome.tables)
+    values = row_values(outcome.tables)
+    kept.write_text(json.dumps([[list(key), value] for key, value in values.items()]))
+    return values
+
+
+def statistical_floor(rows: Rows, key: tuple[str, str, str]) -> float:
+    """Two standard errors of a mean over seeds (its row's ``*_sd`` and ``seeds``), else 0."""
+    table, row, metric = key
+    spread, seeds = rows.get((table, row, f"{metric}_sd")), rows.get((table, row, "seeds"))
+    if spread is None or not seeds or seeds < 2:
+        return 0.0
+    return 2.0 * spread / math.sqrt(seeds)
 
 
 def _percent(value: float, reference: float) -> float:
@@ -93,35 +102,37 @@ def _percent(value: float, reference: float) -> float:
         value != reference)
 
 
-def report(values: dict[str, Rows]) -> tuple[list[str], dict[Cell, float]]:
-    """Markdown lines, and the default's absolute error per cell."""
-    half, quarter = values["dt/2"], values["dt/4"]
+def report(values: dict[str, Rows]) -> list[str]:
+    """The Markdown table and the list of the metrics that do not pass."""
+    quarter = values["dt/4"]
     names = [s for s in SETTINGS if s in values]
     lines = ["| table | row | metric | reference | " + " | ".join(names) + " |",
              "|---|---|---|---:|" + "---:|" * len(names)]
-    errors: dict[Cell, float] = {}
+    judged = 0
     failing = []
     for key, fine in quarter.items():
         table, row, metric = key
-        present = [s for s in names if key in values[s]]
-        if key not in half or "default" not in present:
+        found = {s: values[s].get(key) for s in names}
+        got = {s: v for s, v in found.items() if v is not None and math.isfinite(v)}
+        if fine is None or "dt/2" not in got or "default" not in got or len(got) < len(
+                [s for s in names if key in values[s]]):
             continue
-        if any(v is None or not math.isfinite(v) for v in (values[s][key] for s in present)):
-            continue
-        reference = 2.0 * fine - half[key]
-        cell = Cell(table, row, metric)
-        error = abs(values["default"][key] - reference)
-        errors[cell] = error
-        shown = [f"{_percent(values[s][key], reference):+.3f} % ({values[s][key] - reference:+.2g})"
-                 if s in present else "" for s in names]
+        reference = 2.0 * fine - got["dt/2"]
+        error = abs(got["default"] - reference)
+        shown = [f"{_percent(got[s], reference):+.3f} % ({got[s] - reference:+.2g})"
+                 if s in got else "" for s in names]
         lines.append(f"| {table} | {row} | {metric} | {reference:.6g} | " + " | ".join(shown)
                      + " |")
-        if error > max(RELATIVE_TARGET * abs(reference), floor_of(metric)):
-            failing.append(f"{table}: {row}: {metric}: default {values['default'][key]:.6g}, "
-                           f"reference {reference:.6g} (floor {floor_of(metric):g})")
-    lines += ["", f"{len(errors)} metrics; {len(failing)} outside 0.5 % and their floor:"]
+        floor = max(floor_of(metric), statistical_floor(values["default"], key))
+        if metric.endswith("_sd") or metric == "seeds":
+            continue
+        judged += 1
+        if error > max(RELATIVE_TARGET * abs(reference), floor):
+            failing.append(f"{table}: {row}: {metric}: default {got['default']:.6g}, "
+                           f"reference {reference:.6g} (floor {floor:.3g})")
+    lines += ["", f"{judged} metrics judged; {len(failing)} outside 0.5 % and their floor:"]
     lines += [f"- {line}" for line in failing] or ["- none"]
-    return lines, errors
+    return lines
 
 
 def main() -> None:
@@ -132,17 +143,19 @@ def main() -> None:
                                                       if t not in SKIPPED_TABLES])
     parser.add_argument("--markdown", type=Path, help="also write the table here")
     parser.add_argument("--tolerances", type=Path, help="write the golden tolerances here")
+    parser.add_argument("--rerun", action="store_true", help="recompute every setting")
     args = parser.parse_args()
     only = tuple(args.only)
     print(f"convergence study of {', '.join(only)}: settings {', '.join(SETTINGS)}", flush=True)
-    values = {setting: study(setting, args.out, args.workers, only) for setting in SETTINGS}
-    lines, errors = report(values)
+    values = {setting: study(setting, args.out, args.workers, only, args.rerun)
+              for setting in SETTINGS}
+    lines = report(values)
     text = "\n".join(lines)
     print(text)
     if args.markdown:
         args.markdown.write_text(text + "\n", encoding="utf-8")
     if args.tolerances:
-        tolerances = derive_tolerances(values["default"], values["sparse"], errors)
+        tolerances = derive_tolerances(values["default"], values["sparse"])
         write_tolerances(tolerances, args.tolerances)
         print(f"wrote {args.tolerances}")
 
