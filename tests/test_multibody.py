@@ -35,11 +35,18 @@ def test_reset_starts_in_static_equilibrium(plant: MultibodyPlant) -> None:
     assert sum(state.extra[k] for k in LOADS) == pytest.approx(weight, rel=5e-3)
     assert (state.x, state.y, state.yaw) == pytest.approx((10.0, -5.0, 0.3), abs=1e-9)
     assert (state.vx, state.vy, state.yaw_rate) == pytest.approx((SPEED, 0.0, 0.0), abs=1e-6)
-    # settled: driving straight for 1 s moves the chassis height by less than 1 mm
-    z0 = plant.data.xpos[plant.model.body("chassis").id][2]
+    # settled: driving straight for 1 s moves the chassis height by less than 2 mm (the
+    # drag at the CG height and the drive at the rear pitch the car by ~1 mm), and it
+    # then stays within 0.1 mm
+    chassis = plant.model.body("chassis").id
+    z0 = plant.data.xpos[chassis][2]
     for _ in range(100):
         state = plant.step(0.0, 0.01)
-    assert plant.data.xpos[plant.model.body("chassis").id][2] == pytest.approx(z0, abs=1e-3)
+    z1 = plant.data.xpos[chassis][2]
+    assert z1 == pytest.approx(z0, abs=2e-3)
+    for _ in range(100):
+        state = plant.step(0.0, 0.01)
+    assert plant.data.xpos[chassis][2] == pytest.approx(z1, abs=1e-4)
     assert sum(state.extra[k] for k in LOADS) == pytest.approx(weight, rel=5e-3)
     assert abs(state.yaw_rate) < 1e-5
     assert state.vx == pytest.approx(SPEED, abs=0.01)

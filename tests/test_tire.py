@@ -227,7 +227,7 @@ except LkbenchError as exc:
         ("not_a_library", "cannot load"),
         ("no_symbols", "undefined symbol: lk_tire_build_info"),
         ("mujoco", f"was built for MuJoCo {mujoco.__version__}, this is MuJoCo 4.0.99"),
-        ("layout", "has tables of sizes [4, 10, 8, 4], tire.py expects [4, 10, 9, 4]"),
+        ("layout", "has tables of sizes [4, 11, 8, 4, 2], tire.py expects [4, 11, 9, 4, 2]"),
         ("source", "was built from another version of"),  # tire.c edited, not rebuilt
     ],
 )

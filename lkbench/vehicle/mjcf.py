@@ -2,8 +2,10 @@
 lumped rigid-body parameters derived from it.
 
 ``build_model`` loads ``sedan.xml`` into an ``MjSpec``, sets every bushing joint from the
-``[bushing]`` table, adds the tire element (``tire.py``) and optionally a point mass on
-the chassis (the mass perturbation), and compiles. ``lumped_inertia`` sums the bodies of
+``[bushing]`` table, adds the bump and rebound stops of the ``[suspension]`` table, the
+tire element (``tire.py``, with the rolling resistance of ``[resistance]``), the drag at
+the centre of pressure (``resistance.py``) and optionally a point mass on the chassis
+(the mass perturbation), and compiles. ``lumped_inertia`` sums the bodies of
 a compiled model in the design position: this is the single source of m, I_z, a, b and
 the CG height used by the single-track model.
 """
@@ -16,7 +18,7 @@ import mujoco
 import numpy as np
 
 from lkbench.errors import LkbenchError
-from lkbench.vehicle import tire
+from lkbench.vehicle import resistance, tire
 from lkbench.vehicle.vehicle_file import VehicleFile
 
 WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
@@ -32,7 +34,7 @@ REQUIRED_NAMES = {
     mujoco.mjtObj.mjOBJ_BODY: ("chassis", "rear_axle", "knuckle_fl", "knuckle_fr", *WHEELS),
     mujoco.mjtObj.mjOBJ_JOINT: ("chassis", "rear_axle", *(f"{w}_spin" for w in WHEELS)),
     mujoco.mjtObj.mjOBJ_EQUALITY: ("rack_drive",),
-    mujoco.mjtObj.mjOBJ_ACTUATOR: ("drive_rl", "drive_rr"),
+    mujoco.mjtObj.mjOBJ_ACTUATOR: ("drive_rl", "drive_rr", *(f"brake_{w[-2:]}" for w in WHEELS)),
 }
 """Elements lkbench reads by name (the plants, the lumped parameters, the footprint)."""
 FREE_JOINTS = ("chassis", "rear_axle")
@@ -40,6 +42,11 @@ FREE_JOINTS = ("chassis", "rear_axle")
 ADDED_MASS_BODY = "added_mass"
 POINT_MASS_INERTIA = 1e-9
 """Principal inertia [kg m^2] given to the added point mass (MuJoCo needs > 0)."""
+STOP_ANCHOR_HEIGHT_M = 1.0
+"""Each stop is a spatial tendon from a chassis site this high [m] above the design wheel
+centre to the wheel centre: its length is this minus the wheel travel along the chassis
+z axis, to (dx^2 + dy^2) / (2 * 1 m) for an in-plane wheel displacement (dx, dy) from the
+design position (0.2 mm at 20 mm)."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +95,7 @@ def tire_params(
             relaxation_length=t.relaxation_length_m,
             shape_factor=t.magic_formula_shape,
             curvature_factor=t.magic_formula_curvature,
+            rolling_resistance=vehicle.spec.resistance.rolling_resistance_coefficient,
         )
 
     front = one(t.cornering_stiffness_front_n_rad)
@@ -113,8 +121,41 @@ def _base_spec(vehicle: VehicleFile) -> mujoco.MjSpec:
             a_arm = joint.parent.name in A_ARMS
             joint.stiffness = [bushing.stiffness(axis, a_arm), 0.0, 0.0]
             joint.damping = [bushing.damping(axis, a_arm), 0.0, 0.0]
+    design = spec.compile()
+    _add_stops(spec, vehicle, _wheel_centres(design))
+    centre = vehicle.spec.resistance.centre_of_pressure_m
+    resistance.add_drag(spec, "chassis", lumped_inertia(design).cg if centre is None else centre)
     tire.add_tires(spec, len(WHEELS))
     return spec
+
+
+def _wheel_centres(model: mujoco.MjModel) -> np.ndarray:
+    """Wheel-centre positions [m] (``WHEELS`` order) in the design position, where the
+    chassis frame is the world frame."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    return np.array([data.xpos[model.body(w).id] for w in WHEELS])
+
+
+def _add_stops(spec: mujoco.MjSpec, vehicle: VehicleFile, centres: np.ndarray) -> None:
+    """A bump and rebound stop per wheel: a tendon spring with a deadband between the
+    lengths at ``bump_travel_m`` up and ``rebound_travel_m`` down (see
+    ``STOP_ANCHOR_HEIGHT_M``), ``stop_stiffness_n_m`` outside it."""
+    suspension = vehicle.spec.suspension
+    height = STOP_ANCHOR_HEIGHT_M
+    for wheel, centre in zip(WHEELS, centres, strict=True):
+        corner = wheel.removeprefix("wheel_")
+        spec.body("chassis").add_site(name=f"stop_anchor_{corner}",
+                                      pos=centre + np.array([0.0, 0.0, height]))
+        spec.body(wheel).add_site(name=f"stop_wheel_{corner}")
+        stop = spec.add_tendon(
+            name=f"stop_{corner}", stiffness=[suspension.stop_stiffness_n_m, 0.0, 0.0],
+            springlength=[height - suspension.bump_travel_m,
+                          height + suspension.rebound_travel_m],
+            width=0.006, rgba=[0.9, 0.6, 0.1, 0.3],
+        )
+        stop.wrap_site(f"stop_anchor_{corner}")
+        stop.wrap_site(f"stop_wheel_{corner}")
 
 
 def _check_names(model: mujoco.MjModel, vehicle: VehicleFile) -> None:
@@ -192,4 +233,5 @@ def build_model(
         raise _mjcf_error(vehicle, exc) from None
     _check_names(model, vehicle)
     tire.configure(model, WHEELS, tire_params(vehicle, cornering_stiffness_scale), law, min_speed)
+    resistance.configure(model, vehicle.spec.resistance.drag_constant)
     return model

@@ -2,9 +2,10 @@
 
 Per ``step(delta, dt)`` (control rate): the road-wheel angle command is mapped to rack
 travel through the rack -> mean road-wheel angle table measured at build time, the
-speed controller sets the rear drive torques, and ``mj_step`` runs dt/timestep physics
-steps natively (the tires run inside MuJoCo, see ``tire.py``). No Python runs per
-physics step.
+speed controller sets the rear drive torques or the four brakes, and ``mj_step`` runs
+dt/timestep physics steps natively (the tires, their rolling resistance and the
+aerodynamic drag run inside MuJoCo, see ``tire.py`` and ``resistance.py``). No Python
+runs per physics step.
 
 Reported CG: the chassis-fixed point at the vehicle's total CG in the design position.
 Frames: ISO 8855; the "vehicle axes" of ``VehicleState`` are the horizontal axes turned
@@ -44,6 +45,10 @@ EQUALITY_ROWS = {
 }
 """Constraint rows of each equality type (equality rows come first in mjData.efc_*)."""
 DRIVEN = ("drive_rl", "drive_rr")
+BRAKES = tuple(f"brake_{wheel[-2:]}" for wheel in WHEELS)
+MIN_BRAKE_SPIN_RAD_S = 1.0
+"""The brake actuators give ctrl * spin rate: ctrl is the brake torque over the spin rate
+at the control instant, not below this [rad/s] (0.3 m/s: the plant runs at >= 5 m/s)."""
 SETTLE_BLOCK_S = 0.002
 """Settling checks the kinetic energy every block [s] (kinetic damping)."""
 TIRE_LAWS = {
@@ -218,7 +223,7 @@ def limits(vehicle: VehicleFile, options: MultibodyOptions) -> validity.Limits:
     """The stops and limits the plant checks its states against."""
     suspension = vehicle.spec.suspension
     return validity.Limits(suspension.bump_travel_m, suspension.rebound_travel_m,
-                           math.radians(options.max_sideslip_deg))
+                           suspension.stop_crush_m, math.radians(options.max_sideslip_deg))
 
 
 def _wheel_ids(model: mujoco.MjModel) -> list[int]:
@@ -282,9 +287,13 @@ class MultibodyPlant:
         tire.install()
         self.options = options
         self.limits = limits(vehicle_file, options)
-        powertrain = vehicle_file.spec.powertrain
+        powertrain, brake = vehicle_file.spec.powertrain, vehicle_file.spec.brake
         self._max_torque = powertrain.max_drive_torque_n_m
         self._max_power = powertrain.max_drive_power_w
+        self._max_brake = brake.max_brake_torque_n_m
+        front, rear = 0.5 * brake.front_share, 0.5 * (1.0 - brake.front_share)
+        self._brake_split = np.array([front, front, rear, rear])
+        self._resistance = vehicle_file.spec.resistance
         self.model = copy.deepcopy(build.model)
         self.data = mujoco.MjData(self.model)
         self._build = build
@@ -299,11 +308,14 @@ class MultibodyPlant:
         self._free_dof = [m.jnt_dofadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._spin_dof = [m.jnt_dofadr[m.joint(f"{w}_spin").id] for w in WHEELS]
         self._drive = [m.actuator(a).id for a in DRIVEN]
+        self._brakes = [m.actuator(a).id for a in BRAKES]
         self._wheel_ids = _wheel_ids(m)
         self._loop_rows, self._equality_rows = _loop_rows(m, self._rack_eq)
         lumped = lumped_inertia(m)
         self._radius_r = lumped.wheel_centre_height
         total_mass = lumped.mass
+        self._weight = total_mass * float(np.linalg.norm(m.opt.gravity))
+        self._bearing_damping = float(m.dof_damping[self._spin_dof].sum())
         bandwidth = options.speed_bandwidth_rad_s
         # F = (kp + ki/s) e on m dv/dt = F: critically damped at the bandwidth
         self._kp = 2.0 * total_mass * bandwidth
@@ -311,6 +323,7 @@ class MultibodyPlant:
         self._speed_ref = 0.0
         self._speed_integral = 0.0
         self._drive_torque = 0.0
+        self._brake_torque = 0.0
         self._at_lock = False
         self._state: VehicleState | None = None
 
@@ -350,8 +363,9 @@ class MultibodyPlant:
         self._at_lock = False
         d.ctrl[:] = 0.0
         self._speed_ref = speed
-        self._speed_integral = 0.0
-        self._drive_torque = 0.0
+        # the car rolls at a steady speed: the PI starts holding the road load
+        self._speed_integral = self._road_load(speed) / self._ki
+        self._drive_torque = self._brake_torque = 0.0
         mujoco.mj_forward(m, d)
         self._state = self._read_state()
         return self._state
@@ -371,11 +385,13 @@ class MultibodyPlant:
         self._at_lock = lock != delta
         m.eq_data[self._rack_eq, 0] = np.interp(lock, build.mean_angle, build.rack_travel)
         coast_from = self.options.coast_from_s
-        if coast_from is not None and d.time >= coast_from - 1e-9:
-            self._drive_torque = 0.0
-        else:
-            self._drive_torque = self._speed_control(dt)
+        torque = 0.0
+        if coast_from is None or d.time < coast_from - 1e-9:
+            torque = self._speed_control(dt)
+        self._drive_torque, self._brake_torque = max(torque, 0.0), max(-torque, 0.0)
         d.ctrl[self._drive] = 0.5 * self._drive_torque
+        spin = np.maximum(np.abs(d.qvel[self._spin_dof]), MIN_BRAKE_SPIN_RAD_S)
+        d.ctrl[self._brakes] = self._brake_torque * self._brake_split / spin
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         self._check(start)
@@ -391,10 +407,19 @@ class MultibodyPlant:
                              [extra[k] for k in TRAVEL_KEYS], state.vy, state.vx, WHEELS,
                              self.limits, f"at t={state.time:.3f} s")
 
-    def _speed_control(self, dt: float) -> float:
-        """Drive torque [N m] at the rear wheels (both) of the speed PI for the next ``dt``.
+    def _road_load(self, speed: float) -> float:
+        """Force [N] that holds the car at ``speed`` [m/s] straight ahead: rolling
+        resistance f_r m g, drag k v^2 and the wheel bearings' damping (spin joints)."""
+        resistance = self._resistance
+        return (resistance.rolling_resistance_coefficient * self._weight
+                + resistance.drag_constant * speed**2
+                + self._bearing_damping * speed / self._radius_r**2)
 
-        Limited by the vehicle file's torque (driving and braking) and driving power; the
+    def _speed_control(self, dt: float) -> float:
+        """Wheel torque [N m] of the speed PI for the next ``dt``: > 0 drives the rear
+        wheels (both), < 0 brakes all four (``[brake]`` split).
+
+        Limited by the vehicle file's drive torque and power and its brake torque; the
         integral does not wind up while the torque is held at a limit.
         """
         assert self._state is not None
@@ -408,7 +433,7 @@ class MultibodyPlant:
         integral = self._speed_integral + error * dt
         torque = (self._kp * error + self._ki * integral) * self._radius_r
         highest = min(self._max_torque, self._max_power * self._radius_r / max(vx, 1e-3))
-        held = min(max(torque, -self._max_torque), highest)
+        held = min(max(torque, -self._max_brake), highest)
         if held == torque:
             self._speed_integral = integral
         return held
@@ -464,6 +489,7 @@ class MultibodyPlant:
         extra.update(zip(TRAVEL_KEYS, (h - z for h, z in zip(
             heights, self._build.design_heights, strict=True)), strict=True))
         extra["drive_torque_n_m"] = self._drive_torque
+        extra["brake_torque_n_m"] = self._brake_torque
         extra["steer_at_lock"] = float(self._at_lock)
         return VehicleState(
             time=d.time,

@@ -1,9 +1,11 @@
-/* Point-contact tire force element for lkbench, run inside MuJoCo's passive-force stage.
+/* Point-contact tire force element for lkbench, with the rolling resistance of the tires
+ * and the aerodynamic drag of the body, run inside MuJoCo's passive-force stage.
  *
  * Built with the package as the extension module lkbench.vehicle._tire (setup.py) and
  * installed as mjcb_passive by lkbench/vehicle/tire.py. It acts only on models that
- * carry a custom numeric field named "lkbench_tire" (layout below, written by tire.py),
- * so other MuJoCo models in the same process are untouched.
+ * carry a custom numeric field named "lkbench_tire" (layout below, written by tire.py)
+ * or "lkbench_drag" (written by resistance.py), so other MuJoCo models in the same
+ * process are untouched.
  *
  * The module is not linked against libmujoco (its path differs between the build and the
  * installation): tire.py hands over the two MuJoCo functions it calls with lk_tire_bind,
@@ -32,6 +34,14 @@
  *   All three have the slope C_alpha (C_kappa) at zero slip.
  *   The force F_x e_x + F_y e_y + F_z n acts on the wheel body at p (no aligning or
  *   overturning moment); it is added to qfrc_passive.
+ *   Rolling resistance: the moment M = -f_r F_z r_l tanh(w_a r_l / v_roll) a about the
+ *   spin axis (w_a = w . a, the spin in world axes; v_roll = LK_ROLL_SPEED fades the sign
+ *   in below ~1 m/s of rolling speed); with the road's reaction through the tire it
+ *   retards the car by f_r F_z.
+ *
+ * Aerodynamic drag (models carrying the numeric "lkbench_drag": site id, k = rho C_d A / 2):
+ *   F = -k |v| v at the site (the centre of pressure), v its velocity relative to still
+ *   air, on the body of the site.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h> /* first, as Python requires; only for the module's PyInit__tire */
@@ -45,8 +55,11 @@
 enum { LK_NWHEEL, LK_LAW, LK_VMIN, LK_UDATA, LK_NHEAD };
 enum {
   LK_BODY, LK_R0, LK_KZ, LK_CZ, LK_CALPHA, LK_CKAPPA, LK_MU, LK_SIGMA, LK_SHAPE, LK_CURV,
-  LK_NPAR
+  LK_ROLL, LK_NPAR
 };
+/* numeric "lkbench_drag": site id, rho C_d A / 2 [kg/m] */
+enum { LK_DRAG_SITE, LK_DRAG_K, LK_NDRAG };
+#define LK_ROLL_SPEED 0.2 /* [m/s]: tanh(1 m/s / LK_ROLL_SPEED) = 0.9999 */
 /* d->userdata from LK_UDATA on, LK_NOUT values per wheel */
 enum { LK_FZ, LK_FX, LK_FY, LK_TANA, LK_KAPPA, LK_TANA_RELAXED, LK_RLOADED, LK_VX, LK_NOUT };
 /* laws */
@@ -64,13 +77,14 @@ void lk_tire_bind(__typeof__(mj_objectVelocity)* object_velocity,
 }
 
 /* What this build assumes: MuJoCo header version, header and per-wheel sizes of the
- * numeric, per-wheel outputs in userdata, number of laws. */
-void lk_tire_build_info(int out[5]) {
+ * numeric, per-wheel outputs in userdata, number of laws, size of the drag numeric. */
+void lk_tire_build_info(int out[6]) {
   out[0] = mjVERSION_HEADER;
   out[1] = LK_NHEAD;
   out[2] = LK_NPAR;
   out[3] = LK_NOUT;
   out[4] = LK_NLAW;
+  out[5] = LK_NDRAG;
 }
 
 /* SHA-256 (hex) of the tire.c this was built from, defined by setup.py. */
@@ -99,9 +113,9 @@ void lk_tire_law(int law, double fz, double kappa, double tan_alpha, double c_al
   out[1] = ratio * fy0;
 }
 
-static int lk_find_numeric(const mjModel* m) {
+static int lk_find_numeric(const mjModel* m, const char* name) {
   for (int i = 0; i < m->nnumeric; i++) {
-    if (strcmp(m->names + m->name_numericadr[i], "lkbench_tire") == 0) {
+    if (strcmp(m->names + m->name_numericadr[i], name) == 0) {
       return i;
     }
   }
@@ -130,12 +144,11 @@ static void lk_normalize(double v[3]) {
 static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, double vmin,
                      mjtNum* out) {
   static const double up[3] = {0.0, 0.0, 1.0};
-  static const double zero[3] = {0.0, 0.0, 0.0};
   int body = (int)par[LK_BODY];
   const mjtNum* c = d->xpos + 3 * body;
   const mjtNum* R = d->xmat + 9 * body;
   double axis[3] = {R[1], R[4], R[7]};
-  double ex[3], ey[3], rdir[3], p[3], rel[3], wr[3], vp[3], vel[6], force[3], fh[2];
+  double ex[3], ey[3], rdir[3], p[3], rel[3], wr[3], vp[3], vel[6], force[3], fh[2], mr[3];
 
   lk_cross(axis, up, ex);
   lk_normalize(ex);
@@ -176,8 +189,12 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
 
   lk_tire_law(law, fz, kappa, tana_r, par[LK_CALPHA], par[LK_CKAPPA], par[LK_MU],
               par[LK_SHAPE], par[LK_CURV], fh);
-  for (int k = 0; k < 3; k++) force[k] = fh[0] * ex[k] + fh[1] * ey[k] + fz * up[k];
-  lk_apply_ft(m, d, force, zero, p, body, d->qfrc_passive);
+  double roll = -par[LK_ROLL] * fz * rl * tanh(lk_dot(w, axis) * rl / LK_ROLL_SPEED);
+  for (int k = 0; k < 3; k++) {
+    force[k] = fh[0] * ex[k] + fh[1] * ey[k] + fz * up[k];
+    mr[k] = roll * axis[k];
+  }
+  lk_apply_ft(m, d, force, mr, p, body, d->qfrc_passive);
 
   out[LK_FZ] = fz;
   out[LK_FX] = fh[0];
@@ -189,9 +206,25 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
   out[LK_VX] = vx;
 }
 
+/* Drag force of the numeric "lkbench_drag" (layout LK_DRAG_*), see the top. */
+static void lk_drag(const mjModel* m, mjData* d, const mjtNum* par) {
+  static const double zero[3] = {0.0, 0.0, 0.0};
+  int site = (int)par[LK_DRAG_SITE];
+  double vel[6], force[3];
+  lk_object_velocity(m, d, mjOBJ_SITE, site, vel, 0);
+  double speed = sqrt(lk_dot(vel + 3, vel + 3));
+  for (int k = 0; k < 3; k++) force[k] = -par[LK_DRAG_K] * speed * vel[3 + k];
+  lk_apply_ft(m, d, force, zero, d->site_xpos + 3 * site, m->site_bodyid[site],
+              d->qfrc_passive);
+}
+
 /* The mjcb_passive callback. */
 void lk_tire_passive(const mjModel* m, mjData* d) {
-  int id = lk_find_numeric(m);
+  int drag = lk_find_numeric(m, "lkbench_drag");
+  if (drag >= 0) {
+    lk_drag(m, d, m->numeric_data + m->numeric_adr[drag]);
+  }
+  int id = lk_find_numeric(m, "lkbench_tire");
   if (id < 0) {
     return;
   }

@@ -4,7 +4,9 @@ The equations are in ``tire.c`` (and docs/model.md): vertical load from a radial
 spring-damper against the road plane z = 0, slip ratio and slip angle from the velocity
 of the wheel's material point at the contact point and the wheel spin, a linear, Fiala
 or Magic Formula (saturating, friction mu) law on the combined slip, optional first-order
-relaxation of the lateral slip, and the force applied at the contact point.
+relaxation of the lateral slip, the force applied at the contact point, and the rolling
+resistance as a moment about the spin axis. The same callback applies the aerodynamic
+drag of the chassis (``resistance.py``).
 
 The tire runs at every physics step, so it is C, not Python: ``tire.c`` is built with
 the package into the extension module ``lkbench.vehicle._tire`` (setup.py), loaded from
@@ -31,6 +33,7 @@ import mujoco
 import numpy as np
 
 from lkbench.errors import LkbenchError
+from lkbench.vehicle.resistance import N_DRAG
 
 EXTENSION = "lkbench.vehicle._tire"
 SOURCE = Path(__file__).with_name("tire.c")
@@ -38,9 +41,9 @@ SOURCE = Path(__file__).with_name("tire.c")
 NUMERIC_NAME = "lkbench_tire"
 N_HEADER = 4
 """Header of the numeric: number of wheels, law, v_min, first userdata index."""
-N_PARAMS = 10
+N_PARAMS = 11
 """Per wheel: body id, r0, k_z, c_z, C_alpha, C_kappa, mu, relaxation length, Magic
-Formula shape and curvature factors."""
+Formula shape and curvature factors, rolling resistance coefficient."""
 N_OUTPUTS = 8
 """Per wheel in userdata: F_z, F_x, F_y, tan(alpha), kappa, relaxed tan(alpha), r_l, V_x."""
 
@@ -66,7 +69,8 @@ class TireParams:
     ``longitudinal_stiffness`` [N] per unit slip ratio; ``radial_stiffness`` [N/m] and
     ``radial_damping`` [N s/m] of the vertical spring-damper; ``unloaded_radius`` r0 [m];
     ``relaxation_length`` sigma [m], 0 for none; ``shape_factor`` C and
-    ``curvature_factor`` E of the Magic Formula.
+    ``curvature_factor`` E of the Magic Formula; ``rolling_resistance`` f_r [-], the
+    moment f_r F_z r_l against the spin.
     """
 
     cornering_stiffness: float
@@ -78,6 +82,7 @@ class TireParams:
     relaxation_length: float = 0.0
     shape_factor: float = 1.3
     curvature_factor: float = 0.0
+    rolling_resistance: float = 0.0
 
 
 def _unavailable(cause: str) -> LkbenchError:
@@ -160,7 +165,7 @@ def _load(path: Path) -> tuple[ctypes.CDLL, list[ctypes.c_void_p]]:
 
 def _check_build(lib: ctypes.CDLL, path: Path) -> None:
     """Compare what the module was built for with this MuJoCo, this module and tire.c."""
-    info = (ctypes.c_int * 5)()
+    info = (ctypes.c_int * 6)()
     lib.lk_tire_build_info(info)
     header, *layout = info
     if header != mujoco.mj_version():
@@ -168,7 +173,7 @@ def _check_build(lib: ctypes.CDLL, path: Path) -> None:
             f"{path} was built for MuJoCo {_version(header)}, "
             f"this is MuJoCo {_version(mujoco.mj_version())}"
         )
-    expected = [N_HEADER, N_PARAMS, N_OUTPUTS, len(TireLaw)]
+    expected = [N_HEADER, N_PARAMS, N_OUTPUTS, len(TireLaw), N_DRAG]
     if layout != expected:
         raise _unavailable(f"{path} has tables of sizes {layout}, tire.py expects {expected}")
     source = hashlib.sha256(SOURCE.read_bytes()).hexdigest() if SOURCE.exists() else None
@@ -250,6 +255,7 @@ def configure(
             tire.relaxation_length,
             tire.shape_factor,
             tire.curvature_factor,
+            tire.rolling_resistance,
         )
 
 

@@ -8,8 +8,11 @@ check that fails raises ``RunFailed`` naming it, its value and its limit:
 - loop closure: every kinematic loop (ball joints, tie rods) closed to ``MAX_LOOP_GAP_M``;
 - wheel lift-off: every wheel carries load (F_z > 0: the point-contact tire has no
   meaning in the air, and two wheels up is the onset of a rollover);
-- suspension travel: every wheel within the stops of the vehicle file's ``[suspension]``
-  table, measured from the design position in the chassis frame (up = bump > 0);
+- suspension travel: no stop crushed solid: every wheel within the bump and rebound
+  travel of the vehicle file's ``[suspension]`` table plus ``stop_crush_m``, measured
+  from the design position in the chassis frame (up = bump > 0). Within the travel the
+  wheel is free, over the next ``stop_crush_m`` the stop's spring holds it (mjcf.py);
+  a wheel beyond has crushed the stop, which the model cannot represent;
 - spin: the sideslip angle |beta| = |atan2(v_y, v_x)| of the CG within the plant's
   ``max_sideslip_deg`` (beyond it the car is spinning, not being steered).
 
@@ -39,7 +42,11 @@ class Limits:
     """The stops and limits a state is checked against (SI; angles in rad)."""
 
     bump_m: float
+    """Travel up to the bump stop [m]."""
     rebound_m: float
+    """Travel down to the rebound stop [m]."""
+    crush_m: float
+    """How far a stop compresses before it is solid [m]."""
     max_sideslip: float
 
 
@@ -81,12 +88,13 @@ def check_state(
         name = wheel.removeprefix("wheel_")
         if load <= 0.0:
             raise RunFailed(f"multibody plant: wheel {name} lifted off {when}")
-        if up > limits.bump_m:
-            raise RunFailed(f"multibody plant: wheel {name} is {1000 * up:.0f} mm up in bump "
-                            f"{when}, beyond the bump stop at {1000 * limits.bump_m:.0f} mm")
-        if -up > limits.rebound_m:
-            raise RunFailed(f"multibody plant: wheel {name} is {-1000 * up:.0f} mm down in "
-                            f"rebound {when}, beyond the stop at {1000 * limits.rebound_m:.0f} mm")
+        for kind, beyond, stop in (("up in bump", up, limits.bump_m),
+                                   ("down in rebound", -up, limits.rebound_m)):
+            if beyond > stop + limits.crush_m:
+                raise RunFailed(f"multibody plant: wheel {name} is {1000 * beyond:.0f} mm "
+                                f"{kind} {when}: its {kind.split()[-1]} stop (at "
+                                f"{1000 * stop:.0f} mm) is crushed beyond its "
+                                f"{1000 * limits.crush_m:.0f} mm")
     sideslip = math.atan2(vy, vx)
     if abs(sideslip) > limits.max_sideslip:
         raise RunFailed(f"multibody plant: the car spins: sideslip {math.degrees(sideslip):+.1f}° "

@@ -51,18 +51,54 @@ class PowertrainSchema(StrictModel):
     """Limits of the rear-axle drive that holds the speed (both driven wheels together)."""
 
     max_drive_torque_n_m: float = Field(gt=0)
-    """Largest torque at the driven wheels [N m], driving or braking."""
+    """Largest driving torque at the driven wheels [N m]."""
     max_drive_power_w: float = Field(gt=0)
     """Largest driving power at the wheels [W]."""
 
 
+class BrakeSchema(StrictModel):
+    """Friction brakes on all four wheels."""
+
+    max_brake_torque_n_m: float = Field(gt=0)
+    """Largest brake torque of all four wheels together [N m]."""
+    front_share: float = Field(ge=0, le=1)
+    """Fraction of the brake torque on the front axle (split equally left/right)."""
+
+
+class ResistanceSchema(StrictModel):
+    """Rolling resistance of the tires and aerodynamic drag of the body."""
+
+    rolling_resistance_coefficient: float = Field(ge=0, lt=0.1)
+    """f_r: rolling-resistance force / vertical load, per tire [-]."""
+    drag_coefficient: float = Field(ge=0, lt=2)
+    """C_d, referred to ``frontal_area_m2`` [-]."""
+    frontal_area_m2: float = Field(ge=0)
+    """A [m^2]."""
+    air_density_kg_m3: float = Field(gt=0, lt=2)
+    """rho [kg/m^3]."""
+    centre_of_pressure_m: tuple[float, float, float] | None = None
+    """Where the drag acts, (x, y, z) [m] in the chassis frame of the design position
+    (origin on the road under the front-axle centre); None: the design CG."""
+
+    @property
+    def drag_constant(self) -> float:
+        """rho C_d A / 2 [kg/m]: the drag is this times the squared airspeed."""
+        return 0.5 * self.air_density_kg_m3 * self.drag_coefficient * self.frontal_area_m2
+
+
 class SuspensionSchema(StrictModel):
-    """Wheel travel from the design position to the stops, along the chassis z axis."""
+    """Wheel travel from the design position to the stops, along the chassis z axis, and
+    the stops (linear springs at the wheel beyond that travel)."""
 
     bump_travel_m: float = Field(gt=0)
     """Up (compression) to the bump stop [m]."""
     rebound_travel_m: float = Field(gt=0)
-    """Down (extension) to full droop [m]."""
+    """Down (extension) to the rebound stop [m]."""
+    stop_stiffness_n_m: float = Field(gt=0)
+    """Rate of each stop at the wheel centre [N/m]."""
+    stop_crush_m: float = Field(gt=0)
+    """How far a stop compresses before it is solid [m]: a wheel beyond its travel plus
+    this fails the run (the model has nothing for a solid stop)."""
 
 
 class BushingSchema(StrictModel):
@@ -116,6 +152,8 @@ class VehicleFileSchema(StrictModel):
     tire: TireSchema
     steering: SteeringSchema
     powertrain: PowertrainSchema
+    brake: BrakeSchema
+    resistance: ResistanceSchema
     suspension: SuspensionSchema
     bushing: BushingSchema
 
