@@ -248,22 +248,26 @@ def test_relaxation_lag_is_backward_euler_and_stable_at_a_large_gain():
 
 # --- multi-body: the state checks ---------------------------------------------------------
 
-LIMITS = validity.Limits(bump_m=0.1, rebound_m=0.1, max_sideslip=math.radians(15))
+LIMITS = validity.Limits(bump_m=0.1, rebound_m=0.1, crush_m=0.02, max_sideslip=math.radians(15))
 WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
 
 
 @pytest.mark.parametrize(("loads", "gap", "travel", "vy", "message"), [
     ([4000.0] * 4, 0.0006, [0.0] * 4, 0.0, "a kinematic loop is open by 0.60 mm"),
     ([4000.0, 0.0, 4000.0, 4000.0], 0.0, [0.0] * 4, 0.0, "wheel fr lifted off"),
-    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.101, 0.0], 0.0, "wheel rl is 101 mm up in bump"),
-    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.0, -0.102], 0.0, "wheel rr is 102 mm down in rebound"),
+    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.121, 0.0], 0.0,
+     "wheel rl is 121 mm up in bump at t=1.000 s: its bump stop (at 100 mm) is crushed "
+     "beyond its 20 mm"),
+    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.0, -0.122], 0.0,
+     "wheel rr is 122 mm down in rebound at t=1.000 s: its rebound stop (at 100 mm) is "
+     "crushed beyond its 20 mm"),
     ([4000.0] * 4, 0.0, [0.0] * 4, -5.8, "the car spins: sideslip -16.2°"),
 ], ids=["loop", "lift-off", "bump", "rebound", "spin"])
 def test_each_state_check_names_what_broke(loads, gap, travel, vy, message):
     with pytest.raises(RunFailed, match=re.escape(message)):
         validity.check_state(loads, gap, travel, vy, 20.0, WHEELS, LIMITS, "at t=1.000 s")
-    validity.check_state([4000.0] * 4, 0.0004, [0.099, -0.099, 0.0, 0.0], 5.3, 20.0, WHEELS,
-                         LIMITS, "at t=1.000 s")  # within every limit: no error
+    validity.check_state([4000.0] * 4, 0.0004, [0.119, -0.119, 0.0, 0.0], 5.3, 20.0, WHEELS,
+                         LIMITS, "at t=1.000 s")  # within every limit (on a stop): no error
 
 
 def test_settled_loads_must_carry_the_weight():
@@ -274,12 +278,15 @@ def test_settled_loads_must_carry_the_weight():
         validity.check_settled(np.array([3775.0] * 4), weight, 0.0, [0.0] * 4, WHEELS, LIMITS)
 
 
-def test_an_overloaded_car_on_its_bump_stops_is_refused_at_the_start(cli, tmp_path):
+def test_an_overloaded_car_that_crushes_its_bump_stops_is_refused_at_the_start(cli, tmp_path):
+    """3000 kg (336 mm of travel before the stops) now runs on its stops; 5000 kg crushes
+    them."""
     result = cli("run", "lane_change", "-c", "cubic", "--plant", "multibody",
-                 "--set", "perturbation.added_mass_kg=3000", "--out", str(tmp_path / "out"))
+                 "--set", "perturbation.added_mass_kg=5000", "--out", str(tmp_path / "out"))
     assert result.code == 1
-    assert result.err.strip() == ("error: multibody plant: wheel fl is 336 mm up in bump at "
-                                  "the settled start, beyond the bump stop at 120 mm")
+    assert result.err.strip() == ("error: multibody plant: wheel fl is 164 mm up in bump at "
+                                  "the settled start: its bump stop (at 120 mm) is crushed "
+                                  "beyond its 30 mm")
     assert not (tmp_path / "out").exists()
 
 
@@ -309,7 +316,7 @@ def test_a_spin_ends_the_run_at_the_first_sample_beyond_the_limit():
 
 def test_wheel_travel_is_the_wheel_height_in_the_chassis_frame(tmp_path):
     """The travel columns recomputed from the recorded qpos with quaternions (not the
-    plant's rotation matrices), and the bump stop ending the run at the first sample
+    plant's rotation matrices), and a crushed bump stop ending the run at the first sample
     beyond it."""
     result = _unchecked({})
     frame, qpos = result.timeseries, result.trajectory.qpos
@@ -344,10 +351,12 @@ def test_wheel_travel_is_the_wheel_height_in_the_chassis_frame(tmp_path):
     assert np.allclose(heights() - design, frame.loc[0, columns].to_numpy(), atol=1e-9)
     bump = frame[columns].to_numpy().max(axis=1)
     assert 0.03 < bump.max() < 0.12
-    first = float(frame["time_s"][np.argmax(bump > 0.03)])
-    stop = vehicle_file(tmp_path, bump_travel_m=0.03)
-    with pytest.raises(RunFailed, match=rf"mm up in bump at t={first:.3f} s, beyond the bump "
-                                        r"stop at 30 mm"):
+    # a stop at 30 mm, too soft to hold (1 N/m), solid after 1 mm: the run ends at the
+    # first sample beyond 31 mm
+    first = float(frame["time_s"][np.argmax(bump > 0.031)])
+    stop = vehicle_file(tmp_path, bump_travel_m=0.03, stop_stiffness_n_m=1.0, stop_crush_m=0.001)
+    with pytest.raises(RunFailed, match=rf"mm up in bump at t={first:.3f} s: its bump stop "
+                                        r"\(at 30 mm\) is crushed beyond its 1 mm"):
         _unchecked({"vehicle_file": str(stop)})
 
 

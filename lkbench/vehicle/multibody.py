@@ -438,6 +438,16 @@ class MultibodyPlant:
             self._speed_integral = integral
         return held
 
+    @property
+    def speed_reference(self) -> float:
+        """Speed [m/s] the speed controller holds: the reset speed, or what is set here
+        between steps (lower: the controller brakes)."""
+        return self._speed_ref
+
+    @speed_reference.setter
+    def speed_reference(self, speed: float) -> None:
+        self._speed_ref = speed
+
     # ------------------------------------------------------------------ signals
     @property
     def qpos(self) -> np.ndarray:
