@@ -37,6 +37,7 @@ from lkbench.outputs import MARKER
 from lkbench.validation import read_toml
 from lkbench.vehicle.linear_response import linear_response
 from lkbench.vehicle.params import GRAVITY, load_vehicle_params
+from lkbench.vehicle.vehicle_file import VehicleFile
 
 VEHICLE = load_vehicle_params()
 FINE_DT = 0.001
@@ -194,7 +195,7 @@ def test_swd_metrics_on_a_synthetic_response() -> None:
 @pytest.fixture(scope="module")
 def swd(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], Path]:
     folder = tmp_path_factory.mktemp("swd")
-    path = _variant(folder, "sine_with_dwell", amplitude_factors=[2.0, 5.0, 6.5],
+    path = _variant(folder, "sine_with_dwell", amplitude_factors=[2.0, 5.0, 6.5, 7.0],
                     directions=["left"])
     return run_maneuver(str(path), folder / "out"), path
 
@@ -236,7 +237,9 @@ def test_single_track_sine_with_dwell_matches_the_exact_linear_response(
 
 
 def test_multibody_sine_with_dwell_outcomes(swd: tuple[dict, Path]) -> None:
-    """Linear range (2x): as the linear model; 6.5x: this car without ESC spins."""
+    """Linear range (2x): as the linear model; 6.5x: fails FMVSS 126 (yaw-rate ratio 0.86
+    at 1 s; it spun before the road load slowed the coasting car); 7x: this car without ESC
+    spins."""
     summary, _ = swd
     rows = {r["factor"]: r for r in summary["models"]["multibody"]["left"]["runs"]}
     linear = {r["factor"]: r for r in summary["models"]["single_track"]["left"]["runs"]}
@@ -244,7 +247,8 @@ def test_multibody_sine_with_dwell_outcomes(swd: tuple[dict, Path]) -> None:
     assert rows[2.0]["lateral_displacement_m"] == pytest.approx(
         linear[2.0]["lateral_displacement_m"], rel=0.10)
     assert rows[5.0]["lateral_displacement_m"] >= 1.83
-    assert rows[6.5]["spun_out"] and not rows[6.5]["pass"]
+    assert not rows[6.5]["pass"] and rows[6.5]["yaw_rate_ratio_1_0"] > 0.35
+    assert rows[7.0]["spun_out"] and not rows[7.0]["pass"]
     assert summary["models"]["multibody"]["pass"] is False
 
 
@@ -269,15 +273,27 @@ def circular(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 def test_iso4138_gradients_against_the_analytic_single_track_values(circular: dict) -> None:
     """Acceptance: U against K = m/l (b/2C_f - a/2C_r) within 5 % on the multi-body
-    plant (required; held here to 2 %, measured 0.3 %) and 1 % on the single track;
-    sideslip gradient -m a / (2 C_r l) likewise."""
-    sideslip = -VEHICLE.mass * VEHICLE.a / (2 * VEHICLE.cornering_stiffness_rear
-                                            * VEHICLE.wheelbase)
-    for model, tolerance in (("single_track", 0.01), ("multibody", 0.02)):
+    plant (required; held here to 2 %) and 1 % on the single track; sideslip gradient
+    -m a / (2 C_r l) likewise. The multi-body car also has rolling resistance: the outer
+    wheels' extra load gives a yaw moment against the turn, f_r m h a_y (the lateral load
+    transfer's moment m a_y h times f_r), which the axles balance with dF_yf = -dF_yr =
+    M / l: U grows by f_r m h (1/C_F + 1/C_R) / l, the sideslip gradient by
+    f_r m h / (l C_R) (C_F, C_R per axle). Measured: 1.1 % and 0.2 % from these."""
+    v = VEHICLE
+    sideslip = -v.mass * v.a / (2 * v.cornering_stiffness_rear * v.wheelbase)
+    f_r = VehicleFile().spec.resistance.rolling_resistance_coefficient
+    moment = f_r * v.mass * v.cg_height / v.wheelbase  # per unit a_y, over l [kg]
+    front, rear = 2 * v.cornering_stiffness_front, 2 * v.cornering_stiffness_rear
+    expected = {
+        "single_track": (v.understeer_gradient, sideslip, 0.01),
+        "multibody": (v.understeer_gradient + moment * (1 / front + 1 / rear),
+                      sideslip + moment / rear, 0.02),
+    }
+    for model, (understeer, slip, tolerance) in expected.items():
         values = circular["models"][model]
-        assert values["understeer_gradient_rad_m_s2"] == pytest.approx(
-            VEHICLE.understeer_gradient, rel=tolerance)
-        assert values["sideslip_gradient_rad_m_s2"] == pytest.approx(sideslip, rel=tolerance)
+        assert values["understeer_gradient_rad_m_s2"] == pytest.approx(understeer,
+                                                                       rel=tolerance)
+        assert values["sideslip_gradient_rad_m_s2"] == pytest.approx(slip, rel=tolerance)
         assert values["points_fitted"] == 4
 
 
