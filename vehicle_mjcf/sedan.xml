@@ -26,9 +26,10 @@
   classes from the [bushing] table of vehicle.toml.
 
   Tires are force elements computed by lkbench (lkbench/vehicle/tire.py) at the wheel
-  bodies; no geom takes MuJoCo contact. lkbench also adds the bump and rebound stops (a
-  deadband tendon spring per wheel), the centre of pressure of the aerodynamic drag and
-  the rolling resistance from vehicle.toml (lkbench/vehicle/mjcf.py). Masses and inertias are explicit <inertial>
+  bodies; no geom takes MuJoCo contact. lkbench also adds the brakes (an actuator per wheel
+  spin), the bump and rebound stops (a deadband tendon spring per wheel), the centre of
+  pressure of the aerodynamic drag and the rolling resistance from vehicle.toml
+  (lkbench/vehicle/mjcf.py). Masses and inertias are explicit <inertial>
   elements; geoms are visual only.
 -->
 <mujoco model="lkbench_sedan">
@@ -294,12 +295,5 @@
     <!-- rear-wheel drive torque [N m] from the speed controller -->
     <motor name="drive_rl" joint="wheel_rl_spin"/>
     <motor name="drive_rr" joint="wheel_rr_spin"/>
-    <!-- friction brakes: torque -ctrl * spin rate [N m] (ctrl in N m s/rad), so that a
-         brake only ever opposes the spin and fades as a wheel locks; the plant sets
-         ctrl = brake torque / spin rate every control step -->
-    <general name="brake_fl" joint="wheel_fl_spin" gaintype="affine" gainprm="0 0 -1"/>
-    <general name="brake_fr" joint="wheel_fr_spin" gaintype="affine" gainprm="0 0 -1"/>
-    <general name="brake_rl" joint="wheel_rl_spin" gaintype="affine" gainprm="0 0 -1"/>
-    <general name="brake_rr" joint="wheel_rr_spin" gaintype="affine" gainprm="0 0 -1"/>
   </actuator>
 </mujoco>

@@ -2,12 +2,12 @@
 lumped rigid-body parameters derived from it.
 
 ``build_model`` loads ``sedan.xml`` into an ``MjSpec``, sets every bushing joint from the
-``[bushing]`` table, adds the bump and rebound stops of the ``[suspension]`` table, the
-tire element (``tire.py``, with the rolling resistance of ``[resistance]``), the drag at
-the centre of pressure (``resistance.py``) and optionally a point mass on the chassis
-(the mass perturbation), and compiles. ``lumped_inertia`` sums the bodies of
-a compiled model in the design position: this is the single source of m, I_z, a, b and
-the CG height used by the single-track model.
+``[bushing]`` table, adds a brake on every wheel, the bump and rebound stops of the
+``[suspension]`` table, the tire element (``tire.py``, with the rolling resistance of
+``[resistance]``), the drag at the centre of pressure (``resistance.py``) and optionally a
+point mass on the chassis (the mass perturbation), and compiles. ``lumped_inertia`` sums
+the bodies of a compiled model in the design position: this is the single source of m,
+I_z, a, b and the CG height used by the single-track model.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ REQUIRED_NAMES = {
     mujoco.mjtObj.mjOBJ_BODY: ("chassis", "rear_axle", "knuckle_fl", "knuckle_fr", *WHEELS),
     mujoco.mjtObj.mjOBJ_JOINT: ("chassis", "rear_axle", *(f"{w}_spin" for w in WHEELS)),
     mujoco.mjtObj.mjOBJ_EQUALITY: ("rack_drive",),
-    mujoco.mjtObj.mjOBJ_ACTUATOR: ("drive_rl", "drive_rr", *(f"brake_{w[-2:]}" for w in WHEELS)),
+    mujoco.mjtObj.mjOBJ_ACTUATOR: ("drive_rl", "drive_rr"),
 }
 """Elements lkbench reads by name (the plants, the lumped parameters, the footprint)."""
 FREE_JOINTS = ("chassis", "rear_axle")
@@ -121,12 +121,32 @@ def _base_spec(vehicle: VehicleFile) -> mujoco.MjSpec:
             a_arm = joint.parent.name in A_ARMS
             joint.stiffness = [bushing.stiffness(axis, a_arm), 0.0, 0.0]
             joint.damping = [bushing.damping(axis, a_arm), 0.0, 0.0]
-    design = spec.compile()
+    design = _compile(spec, vehicle)
+    _check_names(design, vehicle)
+    _add_brakes(spec)
     _add_stops(spec, vehicle, _wheel_centres(design))
     centre = vehicle.spec.resistance.centre_of_pressure_m
     resistance.add_drag(spec, "chassis", lumped_inertia(design).cg if centre is None else centre)
     tire.add_tires(spec, len(WHEELS))
     return spec
+
+
+def _compile(spec: mujoco.MjSpec, vehicle: VehicleFile) -> mujoco.MjModel:
+    try:
+        return spec.compile()
+    except ValueError as exc:
+        raise _mjcf_error(vehicle, exc) from None
+
+
+def _add_brakes(spec: mujoco.MjSpec) -> None:
+    """A brake ``brake_<corner>`` on every wheel spin: torque -ctrl * spin rate [N m] (ctrl
+    in N m s/rad), so that a brake only opposes the spin and fades as the wheel locks;
+    the plant sets ctrl = brake torque / spin rate at every control step."""
+    for wheel in WHEELS:
+        spec.add_actuator(name=f"brake_{wheel.removeprefix('wheel_')}", target=f"{wheel}_spin",
+                          trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          gaintype=mujoco.mjtGain.mjGAIN_AFFINE,
+                          gainprm=[0.0, 0.0, -1.0] + [0.0] * 7)
 
 
 def _wheel_centres(model: mujoco.MjModel) -> np.ndarray:
@@ -227,11 +247,7 @@ def build_model(
             inertia=[POINT_MASS_INERTIA] * 3,
             explicitinertial=True,
         )
-    try:
-        model = spec.compile()
-    except ValueError as exc:
-        raise _mjcf_error(vehicle, exc) from None
-    _check_names(model, vehicle)
+    model = _compile(spec, vehicle)
     tire.configure(model, WHEELS, tire_params(vehicle, cornering_stiffness_scale), law, min_speed)
     resistance.configure(model, vehicle.spec.resistance.drag_constant)
     return model
