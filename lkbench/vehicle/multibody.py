@@ -98,8 +98,8 @@ class MultibodyOptions(StrictModel):
     max_rack_travel_m: float = Field(default=0.04, gt=0.0)
     """Rack end stop [m] either way: a command beyond the angle it gives is held there."""
     coast_from_s: float | None = Field(default=None, ge=0.0)
-    """From this time [s] on the drive torques are zero (the car coasts, as with the
-    throttle released); None: the speed is held throughout."""
+    """From this time [s] on neither the drive nor the brakes act (the car coasts, as with
+    the throttle released, slowed by its road load); None: the speed is held throughout."""
 
 
 @dataclass(frozen=True)
