@@ -26,7 +26,10 @@
   classes from the [bushing] table of vehicle.toml.
 
   Tires are force elements computed by lkbench (lkbench/vehicle/tire.py) at the wheel
-  bodies; no geom takes MuJoCo contact. Masses and inertias are explicit <inertial>
+  bodies; no geom takes MuJoCo contact. lkbench also adds the brakes (an actuator per wheel
+  spin), the bump and rebound stops (a deadband tendon spring per wheel), the centre of
+  pressure of the aerodynamic drag and the rolling resistance from vehicle.toml
+  (lkbench/vehicle/mjcf.py). Masses and inertias are explicit <inertial>
   elements; geoms are visual only.
 -->
 <mujoco model="lkbench_sedan">
