@@ -2,8 +2,9 @@
 lumped rigid-body parameters derived from it.
 
 ``build_model`` loads ``sedan.xml`` into an ``MjSpec``, sets every bushing joint from the
-``[bushing]`` table, adds the tire element (``tire.py``) and optionally a point mass on
-the chassis (the mass perturbation), and compiles. ``lumped_inertia`` sums the bodies of
+``[bushing]`` table, adds the tire element (``tire.py``, parameters from the ``.tir`` file
+at the static loads, ``tire_params``) and optionally a point mass on the chassis (the
+mass perturbation), and compiles. ``lumped_inertia`` sums the bodies of
 a compiled model in the design position: this is the single source of m, I_z, a, b and
 the CG height used by the single-track model.
 """
@@ -71,27 +72,42 @@ class LumpedInertia:
         return self.cg[0] - self.rear_axle_x
 
 
+def static_wheel_loads(lumped: LumpedInertia, gravity: float) -> tuple[float, float]:
+    """Static load [N] of one front and one rear tire of the rigid car on level ground:
+    m g b / (2 l) and m g a / (2 l) (``gravity`` [m/s^2])."""
+    weight = lumped.mass * gravity / (2.0 * (lumped.a + lumped.b))
+    return weight * lumped.b, weight * lumped.a
+
+
 def tire_params(
-    vehicle: VehicleFile, cornering_stiffness_scale: float = 1.0
+    vehicle: VehicleFile, loads: tuple[float, float], cornering_stiffness_scale: float = 1.0
 ) -> list[tire.TireParams]:
-    """Tire parameters per wheel (order of ``WHEELS``)."""
+    """Tire parameters per wheel (order of ``WHEELS``) from the vehicle's ``.tir``.
+
+    Each axle's tire is the file's with LKY times the axle factor (``lky_front``,
+    ``lky_rear``) and ``cornering_stiffness_scale``, LMUX and LMUY times
+    ``friction_scale``; the parameters of the simple laws (C_alpha, C_kappa, mu, E, sigma)
+    are its values at the axle's static load ``loads`` (front, rear) [N per tire].
+    """
     t = vehicle.spec.tire
 
-    def one(c_alpha: float) -> tire.TireParams:
+    def one(lky: float, fz: float) -> tire.TireParams:
+        tir = vehicle.tir.scaled(lky * cornering_stiffness_scale, t.friction_scale)
         return tire.TireParams(
-            cornering_stiffness=c_alpha * cornering_stiffness_scale,
-            longitudinal_stiffness=t.longitudinal_stiffness_n,
-            friction=t.friction_coefficient,
-            unloaded_radius=t.unloaded_radius_m,
-            radial_stiffness=t.radial_stiffness_n_m,
-            radial_damping=t.radial_damping_n_s_m,
-            relaxation_length=t.relaxation_length_m,
-            shape_factor=t.magic_formula_shape,
-            curvature_factor=t.magic_formula_curvature,
+            cornering_stiffness=tir.cornering_stiffness(fz),
+            longitudinal_stiffness=tir.longitudinal_stiffness(fz),
+            friction=tir.lateral_friction(fz),
+            unloaded_radius=tir.unloaded_radius,
+            radial_stiffness=tir.vertical_stiffness,
+            radial_damping=tir.vertical_damping,
+            relaxation_length=tir.relaxation_length(fz) if t.relaxation else 0.0,
+            shape_factor=tir.lateral_shape,
+            curvature_factor=tir.lateral_curvature(fz),
+            pac2002=tir.vector(),
         )
 
-    front = one(t.cornering_stiffness_front_n_rad)
-    rear = one(t.cornering_stiffness_rear_n_rad)
+    front = one(t.lky_front, loads[0])
+    rear = one(t.lky_rear, loads[1])
     return [front, front, rear, rear]
 
 
@@ -163,21 +179,29 @@ def build_model(
     added_mass_position: tuple[float, float, float] = (0.0, 0.0, 0.0),
     cornering_stiffness_scale: float = 1.0,
     timestep: float | None = None,
-    law: tire.TireLaw = tire.TireLaw.MAGIC,
+    law: tire.TireLaw = tire.TireLaw.PAC2002,
     min_speed: float = 5.0,
 ) -> mujoco.MjModel:
     """Compile the vehicle, optionally perturbed.
 
     ``added_mass`` [kg] is a point mass fixed to the chassis at ``added_mass_position``
     (x, y, z) [m] from the *nominal* CG, vehicle axes; ``cornering_stiffness_scale``
-    multiplies every tire's C_alpha; ``timestep`` [s] overrides the MJCF's; ``law`` and
-    ``min_speed`` [m/s] configure the tires (see ``tire.configure``).
+    multiplies every tire's cornering stiffness (LKY); ``timestep`` [s] overrides the
+    MJCF's; ``law`` and ``min_speed`` [m/s] configure the tires (see ``tire.configure``).
+    The simple laws' tire parameters are taken at the static loads of the unperturbed car
+    (:func:`tire_params`), as the single-track model's.
     """
     spec = _base_spec(vehicle)
     if timestep is not None:
         spec.option.timestep = timestep
+    nominal = _compile(spec, vehicle)
+    _check_names(nominal, vehicle)
+    gravity = float(np.linalg.norm(nominal.opt.gravity))
+    nominal_lumped = lumped_inertia(nominal)
+    tires = tire_params(vehicle, static_wheel_loads(nominal_lumped, gravity),
+                        cornering_stiffness_scale)
     if added_mass > 0.0:
-        nominal_cg = np.array(lumped_inertia(spec.compile()).cg)
+        nominal_cg = np.array(nominal_lumped.cg)
         spec.body("chassis").add_body(
             name=ADDED_MASS_BODY,
             pos=nominal_cg + np.asarray(added_mass_position, dtype=float),
@@ -186,10 +210,13 @@ def build_model(
             inertia=[POINT_MASS_INERTIA] * 3,
             explicitinertial=True,
         )
+    model = _compile(spec, vehicle) if added_mass > 0.0 else nominal
+    tire.configure(model, WHEELS, tires, law, min_speed)
+    return model
+
+
+def _compile(spec: mujoco.MjSpec, vehicle: VehicleFile) -> mujoco.MjModel:
     try:
-        model = spec.compile()
+        return spec.compile()
     except ValueError as exc:
         raise _mjcf_error(vehicle, exc) from None
-    _check_names(model, vehicle)
-    tire.configure(model, WHEELS, tire_params(vehicle, cornering_stiffness_scale), law, min_speed)
-    return model

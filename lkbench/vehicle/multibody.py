@@ -47,6 +47,7 @@ DRIVEN = ("drive_rl", "drive_rr")
 SETTLE_BLOCK_S = 0.002
 """Settling checks the kinetic energy every block [s] (kinetic damping)."""
 TIRE_LAWS = {
+    "pac2002": tire.TireLaw.PAC2002,
     "magic_formula": tire.TireLaw.MAGIC,
     "fiala": tire.TireLaw.FIALA,
     "linear": tire.TireLaw.LINEAR,
@@ -76,7 +77,10 @@ class MultibodyOptions(StrictModel):
     timestep_s: float = Field(default=0.001, ge=MIN_TIMESTEP_S)
     """Physics step [s]; at most half the stiffest constraint time constant (``solref``) of
     the MJCF, and ``RELAXATION_TIMESTEP_S`` with tire relaxation (checked when built)."""
-    tire_law: Literal["magic_formula", "fiala", "linear"] = "magic_formula"
+    tire_law: Literal["pac2002", "magic_formula", "fiala", "linear"] = "pac2002"
+    """``pac2002``: the vehicle's ``.tir`` Magic Formula (load-dependent, combined slip,
+    aligning moment); the others are simple laws with the ``.tir``'s values at the static
+    loads, the single-track model's tires (docs/model.md)."""
     speed_bandwidth_rad_s: float = Field(default=2.0, gt=0.0, le=20.0)
     """Closed-loop bandwidth of the speed controller (critically damped PI) [rad/s]; a car's
     speed loop needs no more than 20 rad/s (and the PI at most 0.5/dt, checked per step)."""
@@ -152,16 +156,21 @@ def _loop_gap(data: mujoco.MjData, rows: list[tuple[int, int]], equality_rows: i
                for start, size in rows)
 
 
-def _loop_rows(model: mujoco.MjModel, drive: int) -> tuple[list[tuple[int, int]], int]:
-    """(first row, rows) in efc_pos of every equality except ``drive``, and the number
-    of equality rows."""
+def _equality_rows(model: mujoco.MjModel) -> list[tuple[int, int]]:
+    """(first row, rows) in mjData.efc_* of every equality, in equality order."""
     rows, start = [], 0
     for eq in range(model.neq):
         size = EQUALITY_ROWS[mujoco.mjtEq(model.eq_type[eq])]
-        if eq != drive:
-            rows.append((start, size))
+        rows.append((start, size))
         start += size
-    return rows, start
+    return rows
+
+
+def _loop_rows(model: mujoco.MjModel, drive: int) -> tuple[list[tuple[int, int]], int]:
+    """(first row, rows) in efc_pos of every equality except ``drive``, and the number
+    of equality rows."""
+    rows = _equality_rows(model)
+    return [r for eq, r in enumerate(rows) if eq != drive], sum(size for _, size in rows)
 
 
 def _knuckles(model: mujoco.MjModel) -> tuple[int, int]:
@@ -295,6 +304,9 @@ class MultibodyPlant:
         self._knuckle_ids = _knuckles(m)
         self._cg_local = tuple(build.cg_local.tolist())
         self._rack_eq = m.equality("rack_drive").id
+        self._rack_row = _equality_rows(m)[self._rack_eq][0]
+        self._rack_per_angle = np.gradient(build.rack_travel, build.mean_angle)
+        self._steering_ratio = vehicle_file.spec.steering.ratio
         self._free_adr = [m.jnt_qposadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._free_dof = [m.jnt_dofadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._spin_dof = [m.jnt_dofadr[m.joint(f"{w}_spin").id] for w in WHEELS]
@@ -414,6 +426,24 @@ class MultibodyPlant:
         return held
 
     # ------------------------------------------------------------------ signals
+    def _steering_load(self, angles: Sequence[float]) -> dict[str, float]:
+        """The rack force and the steering-wheel torque (docs/model.md, "Steering load").
+
+        ``rack_force_n`` [N]: the force the steering drive applies to the rack along the
+        chassis y axis (left > 0), the rack drive equality's constraint force; it holds
+        the tie-rod forces of the aligning moments, rack damping and inertia.
+        ``steering_wheel_torque_n_m`` [N m]: the torque a driver applies at the wheel of
+        an unassisted, frictionless steering gear with the overall ratio i_s, by virtual
+        work F dx = T d(delta_H) with delta_H = i_s delta_mean: T = F (dx/d delta) / i_s,
+        dx/d delta the local slope of the steering table. Positive counter-clockwise
+        (towards a left turn, ISO 8855): a left steady turn needs T > 0.
+        """
+        force = float(self.data.efc_force[self._rack_row])
+        mean = 0.5 * (angles[0] + angles[1])
+        slope = float(np.interp(mean, self._build.mean_angle, self._rack_per_angle))
+        return {"rack_force_n": force,
+                "steering_wheel_torque_n_m": force * slope / self._steering_ratio}
+
     @property
     def qpos(self) -> np.ndarray:
         """A copy of the generalized positions (MuJoCo ``qpos``: free joints as world
@@ -465,6 +495,7 @@ class MultibodyPlant:
             heights, self._build.design_heights, strict=True)), strict=True))
         extra["drive_torque_n_m"] = self._drive_torque
         extra["steer_at_lock"] = float(self._at_lock)
+        extra.update(self._steering_load(angles))
         return VehicleState(
             time=d.time,
             x=origin[0] + cg[0],
@@ -498,10 +529,9 @@ def _options(context: PlantContext) -> MultibodyOptions:
                           f"stiffest constraint time constant (solref) of "
                           f"{vehicle.mjcf_path.name}: beyond it MuJoCo softens the "
                           f"constraints and the car does not hold together (got {step:g})")
-    sigma = vehicle.spec.tire.relaxation_length_m
-    if sigma > 0.0 and step > RELAXATION_TIMESTEP_S:
+    if vehicle.spec.tire.relaxation and step > RELAXATION_TIMESTEP_S:
         raise ConfigError(context.source, key, f"must be at most {RELAXATION_TIMESTEP_S:g} s "
-                          f"with tire relaxation (relaxation_length_m = {sigma:g} in "
+                          f"with tire relaxation (tire.relaxation = true in "
                           f"{vehicle.path.name}): at larger steps a wheel vibration grows "
                           f"(got {step:g})")
     return options

@@ -8,7 +8,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from lkbench.vehicle.mjcf import build_model, lumped_inertia
+import numpy as np
+
+from lkbench.vehicle.mjcf import build_model, lumped_inertia, static_wheel_loads, tire_params
 from lkbench.vehicle.vehicle_file import DEFAULT_VEHICLE_FILE, VEHICLE_DIR, VehicleFile
 
 __all__ = [
@@ -131,12 +133,18 @@ def load_vehicle_params(path: Path = DEFAULT_VEHICLE_FILE) -> VehicleParams:
     """The nominal lumped parameters of the vehicle described by ``path``.
 
     m, I_z, a, b, CG height, tracks and rolling radius (design wheel-centre height) are
-    derived from the compiled MJCF (``lkbench.vehicle.mjcf.lumped_inertia``); tire and
-    steering data come from the parameter file.
+    derived from the compiled MJCF (``lkbench.vehicle.mjcf.lumped_inertia``); the cornering
+    stiffnesses are the ``.tir`` tire's at the static axle loads of that model, with the
+    axle factors of the vehicle file (``lkbench.vehicle.mjcf.tire_params``, the same
+    numbers the multi-body plant's simple laws use); mu is the load-weighted mean of
+    the axles' mu_y; steering data come from the parameter file.
     """
     vehicle = VehicleFile(path)
-    lumped = lumped_inertia(build_model(vehicle))
-    tire, steering = vehicle.spec.tire, vehicle.spec.steering
+    model = build_model(vehicle)
+    lumped = lumped_inertia(model)
+    loads = static_wheel_loads(lumped, float(np.linalg.norm(model.opt.gravity)))
+    front, _, rear, _ = tire_params(vehicle, loads)
+    friction = (front.friction * loads[0] + rear.friction * loads[1]) / sum(loads)
     return VehicleParams(
         mass=lumped.mass,
         yaw_inertia=lumped.yaw_inertia,
@@ -145,9 +153,9 @@ def load_vehicle_params(path: Path = DEFAULT_VEHICLE_FILE) -> VehicleParams:
         cg_height=lumped.cg[2],
         track_front=lumped.track_front,
         track_rear=lumped.track_rear,
-        cornering_stiffness_front=tire.cornering_stiffness_front_n_rad,
-        cornering_stiffness_rear=tire.cornering_stiffness_rear_n_rad,
-        friction=tire.friction_coefficient,
+        cornering_stiffness_front=front.cornering_stiffness,
+        cornering_stiffness_rear=rear.cornering_stiffness,
+        friction=friction,
         rolling_radius=lumped.wheel_centre_height,
-        steering_ratio=steering.ratio,
+        steering_ratio=vehicle.spec.steering.ratio,
     )

@@ -29,9 +29,22 @@
  *     Fiala:         F = mu F_z (1 - (1 - s)^3), s = F_0 / (3 mu F_z); mu F_z for s >= 1;
  *     Magic Formula: F = mu F_z sin(C atan(z - E (z - atan z))), z = F_0 / (C mu F_z)
  *                    (shape factor C, curvature factor E; B = C_alpha / (C D), D = mu F_z).
- *   All three have the slope C_alpha (C_kappa) at zero slip.
- *   The force F_x e_x + F_y e_y + F_z n acts on the wheel body at p (no aligning or
- *   overturning moment); it is added to qfrc_passive.
+ *   All three have the slope C_alpha (C_kappa) at zero slip and no aligning moment.
+ *   PAC2002 (lk_pac2002, coefficients from a .tir file, ISO/TYDEX signs: PKY1 < 0):
+ *     the Magic Formula of Pacejka (2002) for pure and combined slip at zero camber and
+ *     no turn slip, with load dependence (dfz = (F_z - F_z0') / F_z0', F_z0' = FNOMIN LFZO),
+ *     alpha* = tan(alpha):
+ *     F_x0 = D_x sin(C_x atan(B_x k_x - E_x (B_x k_x - atan(B_x k_x)))) + S_Vx, k_x = kappa + S_Hx,
+ *       D_x = (PDX1 + PDX2 dfz) LMUX F_z, K_x = F_z (PKX1 + PKX2 dfz) exp(PKX3 dfz) LKX;
+ *     F_y0 likewise with K_y = PKY1 F_z0' sin(2 atan(F_z / (PKY2 F_z0'))) LKY;
+ *     combined: F_x = G_xa F_x0, F_y = G_yk F_y0 + S_Vyk (cosine weighting functions);
+ *     M_z = -t F_y' + M_zr + s F_x, pneumatic trail t and residual torque M_zr at the
+ *     equivalent slips alpha_eq = sign(alpha) sqrt(alpha^2 + (K_x / K_y)^2 kappa^2);
+ *     relaxation (when LK_SIGMA > 0) with sigma = PTY1 sin(2 atan(F_z / (PTY2 F_z0'))) R0
+ *     LFZO LSGAL at the current load. Every shape E is limited to <= 1. docs/model.md.
+ *   The force F_x e_x + F_y e_y + F_z n acts on the wheel body at p, the aligning moment
+ *   M_z n about the road normal (the spin hinge passes it to the knuckle); both are added
+ *   to qfrc_passive.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h> /* first, as Python requires; only for the module's PyInit__tire */
@@ -41,16 +54,35 @@
 
 #include <mujoco/mujoco.h>
 
+#define LK_PI 3.14159265358979323846
+
 /* numeric "lkbench_tire": header, then LK_NPAR values per wheel */
 enum { LK_NWHEEL, LK_LAW, LK_VMIN, LK_UDATA, LK_NHEAD };
+/* PAC2002 coefficients, in the order of tire.py's PAC_KEYS (names as in the .tir file) */
+enum {
+  LK_FNOMIN, LK_LFZO, LK_LCX, LK_LMUX, LK_LEX, LK_LKX, LK_LHX, LK_LVX, LK_LCY, LK_LMUY,
+  LK_LEY, LK_LKY, LK_LHY, LK_LVY, LK_LTR, LK_LRES, LK_LXAL, LK_LYKA, LK_LVYKA, LK_LS,
+  LK_LSGAL,
+  LK_PCX1, LK_PDX1, LK_PDX2, LK_PEX1, LK_PEX2, LK_PEX3, LK_PEX4, LK_PKX1, LK_PKX2, LK_PKX3,
+  LK_PHX1, LK_PHX2, LK_PVX1, LK_PVX2, LK_RBX1, LK_RBX2, LK_RCX1, LK_REX1, LK_REX2, LK_RHX1,
+  LK_PCY1, LK_PDY1, LK_PDY2, LK_PEY1, LK_PEY2, LK_PEY3, LK_PKY1, LK_PKY2, LK_PHY1, LK_PHY2,
+  LK_PVY1, LK_PVY2, LK_RBY1, LK_RBY2, LK_RBY3, LK_RCY1, LK_REY1, LK_REY2, LK_RHY1, LK_RHY2,
+  LK_RVY1, LK_RVY2, LK_RVY4, LK_RVY5, LK_RVY6, LK_PTY1, LK_PTY2,
+  LK_QBZ1, LK_QBZ2, LK_QBZ3, LK_QBZ9, LK_QBZ10, LK_QCZ1, LK_QDZ1, LK_QDZ2, LK_QDZ6, LK_QDZ7,
+  LK_QEZ1, LK_QEZ2, LK_QEZ3, LK_QEZ4, LK_QHZ1, LK_QHZ2, LK_SSZ1, LK_SSZ2,
+  LK_NPAC
+};
+/* per wheel: simple-law parameters, then the PAC2002 coefficients (zeros for the others) */
 enum {
   LK_BODY, LK_R0, LK_KZ, LK_CZ, LK_CALPHA, LK_CKAPPA, LK_MU, LK_SIGMA, LK_SHAPE, LK_CURV,
-  LK_NPAR
+  LK_PAC, LK_NPAR = LK_PAC + LK_NPAC
 };
 /* d->userdata from LK_UDATA on, LK_NOUT values per wheel */
-enum { LK_FZ, LK_FX, LK_FY, LK_TANA, LK_KAPPA, LK_TANA_RELAXED, LK_RLOADED, LK_VX, LK_NOUT };
+enum {
+  LK_FZ, LK_FX, LK_FY, LK_TANA, LK_KAPPA, LK_TANA_RELAXED, LK_RLOADED, LK_VX, LK_MZ, LK_NOUT
+};
 /* laws */
-enum { LK_LAW_VERTICAL, LK_LAW_LINEAR, LK_LAW_FIALA, LK_LAW_MAGIC, LK_NLAW };
+enum { LK_LAW_VERTICAL, LK_LAW_LINEAR, LK_LAW_FIALA, LK_LAW_MAGIC, LK_LAW_PAC2002, LK_NLAW };
 
 /* The MuJoCo functions used, set by lk_tire_bind (types taken from mujoco.h). */
 static __typeof__(mj_objectVelocity)* lk_object_velocity;
@@ -64,13 +96,14 @@ void lk_tire_bind(__typeof__(mj_objectVelocity)* object_velocity,
 }
 
 /* What this build assumes: MuJoCo header version, header and per-wheel sizes of the
- * numeric, per-wheel outputs in userdata, number of laws. */
-void lk_tire_build_info(int out[5]) {
+ * numeric, per-wheel outputs in userdata, number of laws and of PAC2002 coefficients. */
+void lk_tire_build_info(int out[6]) {
   out[0] = mjVERSION_HEADER;
   out[1] = LK_NHEAD;
   out[2] = LK_NPAR;
   out[3] = LK_NOUT;
   out[4] = LK_NLAW;
+  out[5] = LK_NPAC;
 }
 
 /* SHA-256 (hex) of the tire.c this was built from, defined by setup.py. */
@@ -97,6 +130,121 @@ void lk_tire_law(int law, double fz, double kappa, double tan_alpha, double c_al
   }
   out[0] = ratio * fx0;
   out[1] = ratio * fy0;
+}
+
+/* The Magic Formula sin(C atan(B x - E (B x - atan(B x)))) and its cosine twin. */
+static double lk_mf_sin(double b, double c, double e, double x) {
+  double bx = b * x;
+  return sin(c * atan(bx - e * (bx - atan(bx))));
+}
+
+static double lk_mf_cos(double b, double c, double e, double x) {
+  double bx = b * x;
+  return cos(c * atan(bx - e * (bx - atan(bx))));
+}
+
+static double lk_sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+
+static double lk_shape_limit(double e) { return e < 1.0 ? e : 1.0; }
+
+/* F_z0' = FNOMIN LFZO [N] and the normalized load change dfz of PAC2002. */
+static double lk_pac_dfz(const double* q, double fz) {
+  double fz0 = q[LK_FNOMIN] * q[LK_LFZO];
+  return (fz - fz0) / fz0;
+}
+
+/* Cornering stiffness K_y = dF_y0/d tan(alpha) at zero slip [N/rad] (negative, ISO). */
+static double lk_pac_ky(const double* q, double fz) {
+  double fz0 = q[LK_FNOMIN] * q[LK_LFZO];
+  return q[LK_PKY1] * fz0 * sin(2.0 * atan(fz / (q[LK_PKY2] * fz0))) * q[LK_LKY];
+}
+
+/* Lateral relaxation length sigma_alpha [m] of PAC2002 at load fz [N]. */
+static double lk_pac_sigma(const double* q, double fz, double r0) {
+  double fz0 = q[LK_FNOMIN] * q[LK_LFZO];
+  return q[LK_PTY1] * sin(2.0 * atan(fz / (q[LK_PTY2] * fz0))) * r0 * q[LK_LFZO] *
+         q[LK_LSGAL];
+}
+
+/* PAC2002 at zero camber: (F_x, F_y, M_z) [N, N, N m] of one tire at load fz [N], slip
+ * ratio kappa and tan(slip angle), ISO/TYDEX signs (module comment). r0 [m] unloaded
+ * radius. Returns zeros for fz <= 0. */
+void lk_pac2002(const double* q, double r0, double fz, double kappa, double tan_alpha,
+                double out[3]) {
+  out[0] = out[1] = out[2] = 0.0;
+  if (fz <= 0.0) {
+    return;
+  }
+  double fz0 = q[LK_FNOMIN] * q[LK_LFZO];
+  double dfz = lk_pac_dfz(q, fz);
+  double alpha = tan_alpha;
+  double cos_alpha = 1.0 / sqrt(1.0 + tan_alpha * tan_alpha);
+
+  /* longitudinal, pure slip */
+  double shx = (q[LK_PHX1] + q[LK_PHX2] * dfz) * q[LK_LHX];
+  double kx = kappa + shx;
+  double cx = q[LK_PCX1] * q[LK_LCX];
+  double dx = (q[LK_PDX1] + q[LK_PDX2] * dfz) * q[LK_LMUX] * fz;
+  double ex = lk_shape_limit((q[LK_PEX1] + q[LK_PEX2] * dfz + q[LK_PEX3] * dfz * dfz) *
+                             (1.0 - q[LK_PEX4] * lk_sign(kx)) * q[LK_LEX]);
+  double kxk = fz * (q[LK_PKX1] + q[LK_PKX2] * dfz) * exp(q[LK_PKX3] * dfz) * q[LK_LKX];
+  double bx = kxk / (cx * dx);
+  double svx = fz * (q[LK_PVX1] + q[LK_PVX2] * dfz) * q[LK_LVX] * q[LK_LMUX];
+  double fx0 = dx * lk_mf_sin(bx, cx, ex, kx) + svx;
+
+  /* lateral, pure slip */
+  double shy = (q[LK_PHY1] + q[LK_PHY2] * dfz) * q[LK_LHY];
+  double ay = alpha + shy;
+  double cy = q[LK_PCY1] * q[LK_LCY];
+  double muy = (q[LK_PDY1] + q[LK_PDY2] * dfz) * q[LK_LMUY];
+  double dy = muy * fz;
+  double ey = lk_shape_limit((q[LK_PEY1] + q[LK_PEY2] * dfz) *
+                             (1.0 - q[LK_PEY3] * lk_sign(ay)) * q[LK_LEY]);
+  double ky = lk_pac_ky(q, fz);
+  double by = ky / (cy * dy);
+  double svy = fz * (q[LK_PVY1] + q[LK_PVY2] * dfz) * q[LK_LVY] * q[LK_LMUY];
+  double fy0 = dy * lk_mf_sin(by, cy, ey, ay) + svy;
+
+  /* combined slip: weighting functions G_xa, G_yk */
+  double shxa = q[LK_RHX1];
+  double bxa = q[LK_RBX1] * cos(atan(q[LK_RBX2] * kappa)) * q[LK_LXAL];
+  double cxa = q[LK_RCX1];
+  double exa = lk_shape_limit(q[LK_REX1] + q[LK_REX2] * dfz);
+  double gxa = lk_mf_cos(bxa, cxa, exa, alpha + shxa) / lk_mf_cos(bxa, cxa, exa, shxa);
+  double fx = gxa * fx0;
+
+  double shyk = q[LK_RHY1] + q[LK_RHY2] * dfz;
+  double byk = q[LK_RBY1] * cos(atan(q[LK_RBY2] * (alpha - q[LK_RBY3]))) * q[LK_LYKA];
+  double cyk = q[LK_RCY1];
+  double eyk = lk_shape_limit(q[LK_REY1] + q[LK_REY2] * dfz);
+  double gyk = lk_mf_cos(byk, cyk, eyk, kappa + shyk) / lk_mf_cos(byk, cyk, eyk, shyk);
+  double dvyk = muy * fz * (q[LK_RVY1] + q[LK_RVY2] * dfz) * cos(atan(q[LK_RVY4] * alpha));
+  double svyk = dvyk * sin(q[LK_RVY5] * atan(q[LK_RVY6] * kappa)) * q[LK_LVYKA];
+  double fy = gyk * fy0 + svyk;
+
+  /* aligning moment: pneumatic trail and residual torque at the equivalent slips */
+  double sht = q[LK_QHZ1] + q[LK_QHZ2] * dfz;
+  double at = alpha + sht;
+  double bt = (q[LK_QBZ1] + q[LK_QBZ2] * dfz + q[LK_QBZ3] * dfz * dfz) * q[LK_LKY] /
+              q[LK_LMUY];
+  double ct = q[LK_QCZ1];
+  double dt = fz * (q[LK_QDZ1] + q[LK_QDZ2] * dfz) * (r0 / fz0) * q[LK_LTR];
+  double et = lk_shape_limit((q[LK_QEZ1] + q[LK_QEZ2] * dfz + q[LK_QEZ3] * dfz * dfz) *
+                             (1.0 + q[LK_QEZ4] * (2.0 / LK_PI) * atan(bt * ct * at)));
+  double shf = shy + svy / ky;
+  double ar = alpha + shf;
+  double br = q[LK_QBZ9] * q[LK_LKY] / q[LK_LMUY] + q[LK_QBZ10] * by * cy;
+  double dr = fz * (q[LK_QDZ6] + q[LK_QDZ7] * dfz) * q[LK_LRES] * r0 * q[LK_LMUY];
+  double ratio = kxk / ky;
+  double kk = ratio * ratio * kappa * kappa;
+  double at_eq = lk_sign(at) * sqrt(at * at + kk);
+  double ar_eq = lk_sign(ar) * sqrt(ar * ar + kk);
+  double trail = dt * lk_mf_cos(bt, ct, et, at_eq) * cos_alpha;
+  double mzr = dr * cos(atan(br * ar_eq)) * cos_alpha;
+  double s = (q[LK_SSZ1] + q[LK_SSZ2] * fy / fz0) * r0 * q[LK_LS];
+  out[0] = fx;
+  out[1] = fy;
+  out[2] = -trail * (fy - svyk) + mzr + s * fx;
 }
 
 static int lk_find_numeric(const mjModel* m) {
@@ -130,12 +278,12 @@ static void lk_normalize(double v[3]) {
 static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, double vmin,
                      mjtNum* out) {
   static const double up[3] = {0.0, 0.0, 1.0};
-  static const double zero[3] = {0.0, 0.0, 0.0};
   int body = (int)par[LK_BODY];
   const mjtNum* c = d->xpos + 3 * body;
   const mjtNum* R = d->xmat + 9 * body;
   double axis[3] = {R[1], R[4], R[7]};
-  double ex[3], ey[3], rdir[3], p[3], rel[3], wr[3], vp[3], vel[6], force[3], fh[2];
+  double ex[3], ey[3], rdir[3], p[3], rel[3], wr[3], vp[3], vel[6], force[3], torque[3];
+  double fh[2];
 
   lk_cross(axis, up, ex);
   lk_normalize(ex);
@@ -167,17 +315,34 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
   double kappa = -lk_dot(vp, ex) / speed;
   double tana = lk_dot(vp, ey) / speed;
   double tana_r = tana;
-  if (par[LK_SIGMA] > 0.0) {
+  const double* pac = par + LK_PAC;
+  double sigma = par[LK_SIGMA];
+  if (law == LK_LAW_PAC2002 && sigma > 0.0) {
+    sigma = lk_pac_sigma(pac, fz, par[LK_R0]);
+  }
+  if (sigma > 0.0) {
     /* backward Euler: the lag alone is stable at any step; the step the coupled wheel and
      * tire need is bounded by the multi-body plant (RELAXATION_TIMESTEP_S) */
-    double gain = m->opt.timestep * speed / par[LK_SIGMA];
+    double gain = m->opt.timestep * speed / sigma;
     tana_r = (out[LK_TANA_RELAXED] + gain * tana) / (1.0 + gain);
   }
 
-  lk_tire_law(law, fz, kappa, tana_r, par[LK_CALPHA], par[LK_CKAPPA], par[LK_MU],
-              par[LK_SHAPE], par[LK_CURV], fh);
-  for (int k = 0; k < 3; k++) force[k] = fh[0] * ex[k] + fh[1] * ey[k] + fz * up[k];
-  lk_apply_ft(m, d, force, zero, p, body, d->qfrc_passive);
+  double mz = 0.0;
+  if (law == LK_LAW_PAC2002) {
+    double fm[3];
+    lk_pac2002(pac, par[LK_R0], fz, kappa, tana_r, fm);
+    fh[0] = fm[0];
+    fh[1] = fm[1];
+    mz = fm[2];
+  } else {
+    lk_tire_law(law, fz, kappa, tana_r, par[LK_CALPHA], par[LK_CKAPPA], par[LK_MU],
+                par[LK_SHAPE], par[LK_CURV], fh);
+  }
+  for (int k = 0; k < 3; k++) {
+    force[k] = fh[0] * ex[k] + fh[1] * ey[k] + fz * up[k];
+    torque[k] = mz * up[k];
+  }
+  lk_apply_ft(m, d, force, torque, p, body, d->qfrc_passive);
 
   out[LK_FZ] = fz;
   out[LK_FX] = fh[0];
@@ -187,6 +352,7 @@ static void lk_wheel(const mjModel* m, mjData* d, const mjtNum* par, int law, do
   out[LK_TANA_RELAXED] = tana_r;
   out[LK_RLOADED] = rl;
   out[LK_VX] = vx;
+  out[LK_MZ] = mz;
 }
 
 /* The mjcb_passive callback. */

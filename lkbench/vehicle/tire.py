@@ -3,8 +3,11 @@
 The equations are in ``tire.c`` (and docs/model.md): vertical load from a radial
 spring-damper against the road plane z = 0, slip ratio and slip angle from the velocity
 of the wheel's material point at the contact point and the wheel spin, a linear, Fiala
-or Magic Formula (saturating, friction mu) law on the combined slip, optional first-order
-relaxation of the lateral slip, and the force applied at the contact point.
+or simple Magic Formula (saturating, friction mu) law on the combined slip, or the full
+PAC2002 Magic Formula (load-dependent, combined slip, aligning moment; coefficients
+from a ``.tir`` file, ``lkbench.vehicle.tir``), optional first-order relaxation of the
+lateral slip, and the force applied at the contact point (the aligning moment about the
+road normal).
 
 The tire runs at every physics step, so it is C, not Python: ``tire.c`` is built with
 the package into the extension module ``lkbench.vehicle._tire`` (setup.py), loaded from
@@ -38,11 +41,28 @@ SOURCE = Path(__file__).with_name("tire.c")
 NUMERIC_NAME = "lkbench_tire"
 N_HEADER = 4
 """Header of the numeric: number of wheels, law, v_min, first userdata index."""
-N_PARAMS = 10
-"""Per wheel: body id, r0, k_z, c_z, C_alpha, C_kappa, mu, relaxation length, Magic
+PAC_KEYS = (
+    "FNOMIN", "LFZO", "LCX", "LMUX", "LEX", "LKX", "LHX", "LVX", "LCY", "LMUY",
+    "LEY", "LKY", "LHY", "LVY", "LTR", "LRES", "LXAL", "LYKA", "LVYKA", "LS",
+    "LSGAL",
+    "PCX1", "PDX1", "PDX2", "PEX1", "PEX2", "PEX3", "PEX4", "PKX1", "PKX2", "PKX3",
+    "PHX1", "PHX2", "PVX1", "PVX2", "RBX1", "RBX2", "RCX1", "REX1", "REX2", "RHX1",
+    "PCY1", "PDY1", "PDY2", "PEY1", "PEY2", "PEY3", "PKY1", "PKY2", "PHY1", "PHY2",
+    "PVY1", "PVY2", "RBY1", "RBY2", "RBY3", "RCY1", "REY1", "REY2", "RHY1", "RHY2",
+    "RVY1", "RVY2", "RVY4", "RVY5", "RVY6", "PTY1", "PTY2",
+    "QBZ1", "QBZ2", "QBZ3", "QBZ9", "QBZ10", "QCZ1", "QDZ1", "QDZ2", "QDZ6", "QDZ7",
+    "QEZ1", "QEZ2", "QEZ3", "QEZ4", "QHZ1", "QHZ2", "SSZ1", "SSZ2",
+)  # fmt: skip
+"""The PAC2002 coefficients the C law reads, in the order of its table (names of the
+``.tir`` file; the enum before ``LK_NPAC`` in ``tire.c``)."""
+N_SIMPLE = 10
+"""Per wheel first: body id, r0, k_z, c_z, C_alpha, C_kappa, mu, relaxation length, Magic
 Formula shape and curvature factors."""
-N_OUTPUTS = 8
-"""Per wheel in userdata: F_z, F_x, F_y, tan(alpha), kappa, relaxed tan(alpha), r_l, V_x."""
+N_PARAMS = N_SIMPLE + len(PAC_KEYS)
+"""Per wheel: the simple-law parameters, then the PAC2002 coefficients."""
+N_OUTPUTS = 9
+"""Per wheel in userdata: F_z, F_x, F_y, tan(alpha), kappa, relaxed tan(alpha), r_l, V_x,
+M_z."""
 
 
 class TireLaw(enum.IntEnum):
@@ -55,7 +75,9 @@ class TireLaw(enum.IntEnum):
     FIALA = 2
     """Fiala brush law on the combined slip, saturating at mu * F_z."""
     MAGIC = 3
-    """Magic Formula (Pacejka) on the combined slip, peak mu * F_z."""
+    """Simple Magic Formula (Pacejka) on the combined slip, peak mu * F_z."""
+    PAC2002 = 4
+    """PAC2002 Magic Formula from a ``.tir`` file: load-dependent, combined slip, M_z."""
 
 
 @dataclass(frozen=True)
@@ -65,8 +87,10 @@ class TireParams:
     ``cornering_stiffness`` [N/rad] is the same per-tire C of the single-track model;
     ``longitudinal_stiffness`` [N] per unit slip ratio; ``radial_stiffness`` [N/m] and
     ``radial_damping`` [N s/m] of the vertical spring-damper; ``unloaded_radius`` r0 [m];
-    ``relaxation_length`` sigma [m], 0 for none; ``shape_factor`` C and
-    ``curvature_factor`` E of the Magic Formula.
+    ``relaxation_length`` sigma [m], 0 for none (with PAC2002, > 0 switches on the
+    ``.tir``'s load-dependent sigma_alpha); ``shape_factor`` C and ``curvature_factor`` E
+    of the simple Magic Formula; ``pac2002`` the coefficients of ``PAC_KEYS`` (empty for a
+    tire without, whose PAC2002 table stays zero).
     """
 
     cornering_stiffness: float
@@ -78,6 +102,7 @@ class TireParams:
     relaxation_length: float = 0.0
     shape_factor: float = 1.3
     curvature_factor: float = 0.0
+    pac2002: tuple[float, ...] = ()
 
 
 def _unavailable(cause: str) -> LkbenchError:
@@ -145,6 +170,8 @@ def _load(path: Path) -> tuple[ctypes.CDLL, list[ctypes.c_void_p]]:
             "lk_tire_bind": (None, [ctypes.c_void_p, ctypes.c_void_p]),
             "lk_tire_law": (None, [ctypes.c_int] + [ctypes.c_double] * 8
                             + [ctypes.POINTER(ctypes.c_double)]),
+            "lk_pac2002": (None, [ctypes.POINTER(ctypes.c_double)] + [ctypes.c_double] * 4
+                           + [ctypes.POINTER(ctypes.c_double)]),
             "lk_tire_passive": (None, [ctypes.c_void_p, ctypes.c_void_p]),
         }
         for name, (restype, argtypes) in signatures.items():
@@ -160,7 +187,7 @@ def _load(path: Path) -> tuple[ctypes.CDLL, list[ctypes.c_void_p]]:
 
 def _check_build(lib: ctypes.CDLL, path: Path) -> None:
     """Compare what the module was built for with this MuJoCo, this module and tire.c."""
-    info = (ctypes.c_int * 5)()
+    info = (ctypes.c_int * 6)()
     lib.lk_tire_build_info(info)
     header, *layout = info
     if header != mujoco.mj_version():
@@ -168,7 +195,7 @@ def _check_build(lib: ctypes.CDLL, path: Path) -> None:
             f"{path} was built for MuJoCo {_version(header)}, "
             f"this is MuJoCo {_version(mujoco.mj_version())}"
         )
-    expected = [N_HEADER, N_PARAMS, N_OUTPUTS, len(TireLaw)]
+    expected = [N_HEADER, N_PARAMS, N_OUTPUTS, len(TireLaw), len(PAC_KEYS)]
     if layout != expected:
         raise _unavailable(f"{path} has tables of sizes {layout}, tire.py expects {expected}")
     source = hashlib.sha256(SOURCE.read_bytes()).hexdigest() if SOURCE.exists() else None
@@ -218,6 +245,23 @@ def tire_law(
     return out[0], out[1]
 
 
+def pac2002(
+    coefficients: Sequence[float], unloaded_radius: float, fz: float, kappa: float,
+    tan_alpha: float,
+) -> tuple[float, float, float]:
+    """(F_x, F_y, M_z) [N, N, N m] of the PAC2002 law at load ``fz`` [N], slip ratio and
+    tan(slip angle) (ISO/TYDEX signs), ``coefficients`` in the order of ``PAC_KEYS``.
+
+    The same C function the simulation uses; here for tests and plots.
+    """
+    if len(coefficients) != len(PAC_KEYS):
+        raise ValueError(f"{len(coefficients)} PAC2002 coefficients, expected {len(PAC_KEYS)}")
+    table = (ctypes.c_double * len(PAC_KEYS))(*coefficients)
+    out = (ctypes.c_double * 3)()
+    library().lk_pac2002(table, unloaded_radius, fz, kappa, tan_alpha, out)
+    return out[0], out[1], out[2]
+
+
 def add_tires(spec: mujoco.MjSpec, n_wheels: int) -> None:
     """Reserve the tire numeric and userdata in ``spec``; fill them with :func:`configure`."""
     spec.add_numeric(name=NUMERIC_NAME, data=[0.0] * (N_HEADER + N_PARAMS * n_wheels))
@@ -239,7 +283,12 @@ def configure(
     first_output = model.nuserdata - N_OUTPUTS * len(wheels)
     data[:N_HEADER] = (len(wheels), int(law), min_speed, first_output)
     for i, (wheel, tire) in enumerate(zip(wheels, tires, strict=True)):
-        data[N_HEADER + N_PARAMS * i : N_HEADER + N_PARAMS * (i + 1)] = (
+        start = N_HEADER + N_PARAMS * i
+        pac = tire.pac2002 or (0.0,) * len(PAC_KEYS)
+        if len(pac) != len(PAC_KEYS):
+            raise ValueError(f"{len(pac)} PAC2002 coefficients, expected {len(PAC_KEYS)}")
+        data[start + N_SIMPLE : start + N_PARAMS] = pac
+        data[start : start + N_SIMPLE] = (
             model.body(wheel).id,
             tire.unloaded_radius,
             tire.radial_stiffness,
@@ -263,7 +312,8 @@ class TireOutputs:
 
     Arrays are ordered like the ``wheels`` given to :func:`configure`: ``fz`` vertical
     load [N], ``fx``/``fy`` longitudinal/lateral force in the wheel's road axes [N],
-    ``tan_alpha`` and ``kappa`` the slips [-], ``loaded_radius`` [m].
+    ``tan_alpha`` and ``kappa`` the slips [-], ``loaded_radius`` [m], ``mz`` aligning
+    moment about the road normal [N m] (PAC2002 only; 0 for the other laws).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -298,3 +348,7 @@ class TireOutputs:
     @property
     def loaded_radius(self) -> np.ndarray:
         return self._table[:, 6]
+
+    @property
+    def mz(self) -> np.ndarray:
+        return self._table[:, 8]

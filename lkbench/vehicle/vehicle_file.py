@@ -1,8 +1,8 @@
 """Schema and loading of the vehicle parameter file (``vehicle_mjcf/vehicle.toml``).
 
-The file holds what the MJCF does not: tire, steering and bushing data, and the name of
-the MJCF file (relative to the parameter file) that holds topology, hardpoints, masses
-and inertias.
+The file holds what the MJCF does not: tire, steering and bushing data, the name of the
+MJCF file (relative to the parameter file) that holds topology, hardpoints, masses and
+inertias, and the name of the tire property file (``.tir``, ``lkbench.vehicle.tir``).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pydantic import Field
 from lkbench.data import default_vehicle_file, vehicle_dir
 from lkbench.errors import ConfigError
 from lkbench.validation import StrictModel, read_bytes, read_toml, validate
+from lkbench.vehicle.tir import TirFile, read_tir
 
 VEHICLE_DIR = vehicle_dir()
 """Folder of the vehicle files shipped with lkbench."""
@@ -31,16 +32,18 @@ def resolve_vehicle_file(value: str | None, base_dir: Path) -> Path:
 
 
 class TireSchema(StrictModel):
-    cornering_stiffness_front_n_rad: float = Field(gt=0)
-    cornering_stiffness_rear_n_rad: float = Field(gt=0)
-    longitudinal_stiffness_n: float = Field(gt=0)
-    friction_coefficient: float = Field(gt=0)
-    unloaded_radius_m: float = Field(gt=0)
-    radial_stiffness_n_m: float = Field(gt=0)
-    radial_damping_n_s_m: float = Field(ge=0)
-    relaxation_length_m: float = Field(ge=0)
-    magic_formula_shape: float = Field(gt=1, lt=2)
-    magic_formula_curvature: float = Field(le=1)
+    """The tires: a PAC2002 property file and what the vehicle does with it."""
+
+    tir: str = Field(min_length=1)
+    """The ``.tir`` file (relative to the vehicle file), the same tire on every wheel."""
+    lky_front: float = Field(gt=0)
+    """Factor on the file's LKY at the front axle: the steering compliance (docs/vehicle.md)."""
+    lky_rear: float = Field(gt=0)
+    """Factor on the file's LKY at the rear axle."""
+    friction_scale: float = Field(default=1.0, gt=0)
+    """Factor on LMUX and LMUY: the road's friction relative to the tire test's."""
+    relaxation: bool = False
+    """Lag the lateral slip by the file's relaxation length sigma_alpha (PTY1, PTY2)."""
 
 
 class SteeringSchema(StrictModel):
@@ -121,7 +124,7 @@ class VehicleFileSchema(StrictModel):
 
 
 class VehicleFile:
-    """A validated vehicle parameter file and the MJCF it names."""
+    """A validated vehicle parameter file, the MJCF and the tire file it names."""
 
     def __init__(self, path: Path = DEFAULT_VEHICLE_FILE) -> None:
         self.path = path
@@ -131,3 +134,5 @@ class VehicleFile:
             # MuJoCo's parser skips a DTD: its entities would stay unexpanded text
             raise ConfigError(str(path), "mjcf", f"{self.mjcf_path}: has a <!DOCTYPE> (XML "
                               "entities are not accepted)")
+        self.tir_path = path.parent / self.spec.tire.tir
+        self.tir: TirFile = read_tir(self.tir_path, str(path), "tire.tir")
