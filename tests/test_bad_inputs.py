@@ -14,7 +14,9 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 GOOD_SCENARIO = (REPO / "scenarios" / "lane_change.toml").read_text()
 GOOD_DLC = (REPO / "scenarios" / "iso3888_1.toml").read_text()
-GOOD_VEHICLE = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text()
+GOOD_VEHICLE = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text().replace(
+    'tir = "sedan_215_55R17.tir"', f'tir = "{REPO / "vehicle_mjcf" / "sedan_215_55R17.tir"}"')
+"""The shipped vehicle file, its tire file named absolutely (copies go elsewhere)."""
 GOOD_MJCF = (REPO / "vehicle_mjcf" / "sedan.xml").read_text()
 SWEEP = """
 name = "bad_input_sweep"
@@ -141,13 +143,13 @@ def _vehicle(tmp_path: Path, vehicle_text: str, mjcf_text: str | None = None) ->
 
 VEHICLE_FILES = [
     ("negative tire stiffness",
-     GOOD_VEHICLE.replace("radial_stiffness_n_m = 250000.0", "radial_stiffness_n_m = -1.0"),
-     None, "vehicle.toml: tire.radial_stiffness_n_m:"),
+     re.sub(r"lky_front = [0-9.]+", "lky_front = -1.0", GOOD_VEHICLE),
+     None, "vehicle.toml: tire.lky_front:"),
     ("unknown vehicle key", GOOD_VEHICLE + "\n[body]\nmass_kg = 1500.0\n", None,
      "vehicle.toml: body: unknown key"),
-    ("NaN friction", re.sub(r"friction_coefficient = [0-9.]+", "friction_coefficient = nan",
+    ("NaN friction", re.sub(r"friction_scale = [0-9.]+", "friction_scale = nan",
                             GOOD_VEHICLE), None,
-     "tire.friction_coefficient: must be a finite number"),
+     "tire.friction_scale: must be a finite number"),
     ("missing MJCF file", GOOD_VEHICLE.replace('mjcf = "sedan.xml"', 'mjcf = "absent.xml"'),
      None, "absent.xml"),
     ("malformed MJCF", GOOD_VEHICLE, "<mujoco><worldbody><body>", "model.xml: XML parse error"),

@@ -59,23 +59,26 @@ def vehicle_file(tmp_path: Path, **changes: float) -> Path:
 def test_single_track_flags_every_sample_beyond_mu_g(tmp_path):
     """At mu = 0.5 the linear tires give 11.5 m/s^2 in the lane change (the multi-body car
     stays below 4.9): each such sample is flagged, and the metrics count them."""
-    vehicle = vehicle_file(tmp_path, friction_coefficient=0.5)
+    vehicle = vehicle_file(tmp_path, friction_scale=0.5)
+    mu = load_vehicle_params(vehicle).friction
+    assert mu == pytest.approx(0.5, rel=0.01)  # the .tir's mu_y at the static loads, halved
     result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle)})
     frame, metrics = result.timeseries, result.metrics
-    beyond = np.abs(frame["ay_m_s2"].to_numpy()) > 0.5 * 9.81
+    beyond = np.abs(frame["ay_m_s2"].to_numpy()) > mu * 9.81
     assert metrics["a_y_max_m_s2"] > 11.0 and beyond.sum() > 50
     assert np.array_equal(frame["friction_exceeded"].to_numpy(), beyond.astype(float))
     assert metrics["friction_exceeded_fraction"] == pytest.approx(beyond.mean(), abs=1e-15)
-    assert metrics["a_y_over_mu_g_max"] == pytest.approx(metrics["a_y_max_m_s2"] / 4.905)
+    assert metrics["a_y_over_mu_g_max"] == pytest.approx(metrics["a_y_max_m_s2"] / (mu * 9.81))
 
 
 def test_fiala_tires_keep_the_single_track_car_within_mu_g(tmp_path):
-    vehicle = vehicle_file(tmp_path, friction_coefficient=0.5)
+    vehicle = vehicle_file(tmp_path, friction_scale=0.5)
     result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle),
                                     "plants.single_track.tire_law": "fiala"})
-    assert result.metrics["a_y_max_m_s2"] <= 0.5 * GRAVITY * (1 + 1e-12)
+    mu = load_vehicle_params(vehicle).friction
+    assert result.metrics["a_y_max_m_s2"] <= mu * GRAVITY * (1 + 1e-12)
     assert result.metrics["friction_exceeded_fraction"] == 0.0
     assert not result.timeseries["friction_exceeded"].any()
 
@@ -115,7 +118,7 @@ def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
     result = cli("run", LANE_STEP, "--plant", "single_track", "-c", "lqr", "-c", "cubic",
                  "--out", str(tmp_path))
     flags = [line for line in result.out.splitlines() if line.startswith("flag: ")]
-    assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 2.12 % of "
+    assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 1.88 % of "
                                                    "samples (max 1.17 mu*g)")
     rows = pd.DataFrame([
         {"controller": "cubic", "status": "ok", "error": "", "friction_exceeded_fraction": 0.0,
@@ -198,12 +201,12 @@ def test_the_refused_timestep_is_the_one_that_breaks_the_settled_start():
 
 
 def test_tire_relaxation_needs_the_short_step(cli, tmp_path):
-    vehicle = vehicle_file(tmp_path, relaxation_length_m=0.3)
+    vehicle = vehicle_file(tmp_path, relaxation="true")
     base = ["run", "lane_change", "-c", "cubic", "--plant", "multibody", "--json",
             "--set", f'vehicle_file="{vehicle}"']
     refused = cli(*base, "--out", str(tmp_path / "out"))
     assert_clean_failure(refused, "plants.multibody.timestep_s: must be at most 0.0005 s with "
-                                  "tire relaxation (relaxation_length_m = 0.3", tmp_path / "out")
+                                  "tire relaxation (tire.relaxation = true", tmp_path / "out")
     runs = {}
     for step in (RELAXATION_TIMESTEP_S, RELAXATION_TIMESTEP_S / 2):
         result = cli(*base, "--set", f"plants.multibody.timestep_s={step}",
@@ -217,7 +220,7 @@ def test_tire_relaxation_needs_the_short_step(cli, tmp_path):
 
 def test_at_the_refused_step_the_state_checks_end_the_unstable_run(tmp_path):
     """The option bound is the first line; the loop-closure check is the net behind it."""
-    plant = MultibodyPlant(VehicleFile(vehicle_file(tmp_path, relaxation_length_m=0.3)),
+    plant = MultibodyPlant(VehicleFile(vehicle_file(tmp_path, relaxation="true")),
                            Perturbation(), MultibodyOptions(timestep_s=0.001))
     plant.reset(Pose(0.0, 0.0, 0.0), 22.0)
     with pytest.raises(RunFailed, match="a kinematic loop is open by"):
@@ -408,8 +411,9 @@ def test_the_paper_cases_closest_to_a_limit_pass_the_checks():
 
 def test_a_spin_before_leaving_the_lane_is_now_named():
     """The cubic law on the ISO 3888-1 course at 80 km/h on the multi-body car spins out
-    (15.2° sideslip at 4.84 s) before its CG is 10 m off the lane (6.41 s)."""
-    with pytest.raises(RunFailed, match=r"the car spins: sideslip \+15\.\d° at t=4\.8"):
+    (PAC2002 tires: -15.1° sideslip at 6.08 s; the simple Magic Formula: +15.2° at 4.84 s)
+    before its CG is 10 m off the lane (6.41 s with the simple law)."""
+    with pytest.raises(RunFailed, match=r"the car spins: sideslip -15\.\d° at t=6\.0"):
         lkbench.run("iso3888_1", controller="cubic", plant="multibody")
 
 
@@ -427,7 +431,7 @@ def test_physical_bounds_of_the_perturbation(cli, tmp_path, override, key):
 
 def test_tire_data_the_single_track_plant_cannot_integrate_in_time_is_one_line(cli, tmp_path):
     """A cornering stiffness of 5e13 N/rad: RK4 would need 3.5e-10 s steps."""
-    vehicle = vehicle_file(tmp_path, cornering_stiffness_front_n_rad=5.2e13)
+    vehicle = vehicle_file(tmp_path, lky_front=5.2e13 / 52000 * 0.5819714)
     out = tmp_path / "out"
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
                              "--set", f'vehicle_file="{vehicle}"', "--out", str(out)),

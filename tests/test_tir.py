@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -294,3 +295,13 @@ def test_missing_tir_names_the_vehicle_file_key(cli, tmp_path: Path) -> None:
     assert f"error: {path}: tire.tir: {tmp_path / 'sedan_215_55R17.tir'}: file not found" \
         in result.err
     assert "Traceback" not in result.err
+
+
+def test_the_coefficient_order_is_the_c_tables() -> None:
+    """tire.py's PAC_KEYS are the enum of tire.c that ends in LK_NPAC, in order (the build
+    checks only the count)."""
+    source = tire.SOURCE.read_text()
+    enum = re.search(r"enum \{\s*(LK_FNOMIN.*?)LK_NPAC\s*\};", source, re.S)
+    assert enum is not None
+    names = [n.strip().removeprefix("LK_") for n in enum[1].split(",") if n.strip()]
+    assert tuple(names) == tire.PAC_KEYS

@@ -217,6 +217,10 @@ except LkbenchError as exc:
 """
 
 
+NP, NO, NL, NC = tire.N_PARAMS, tire.N_OUTPUTS, len(tire.TireLaw), len(tire.PAC_KEYS)
+"""Table sizes of the module (the layout case adds an output)."""
+
+
 @pytest.mark.parametrize(
     ("case", "cause"),
     [
@@ -227,7 +231,8 @@ except LkbenchError as exc:
         ("not_a_library", "cannot load"),
         ("no_symbols", "undefined symbol: lk_tire_build_info"),
         ("mujoco", f"was built for MuJoCo {mujoco.__version__}, this is MuJoCo 4.0.99"),
-        ("layout", "has tables of sizes [4, 10, 8, 4], tire.py expects [4, 10, 9, 4]"),
+        ("layout", f"has tables of sizes [4, {NP}, {NO}, {NL}, {NC}], tire.py expects "
+                   f"[4, {NP}, {NO + 1}, {NL}, {NC}]"),
         ("source", "was built from another version of"),  # tire.c edited, not rebuilt
     ],
 )
