@@ -29,11 +29,12 @@ def test_check_passes_on_main(cli):
 
 def test_check_fails_when_a_vehicle_parameter_moves(cli, tmp_path):
     vehicle = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text()
-    assert "cornering_stiffness_front_n_rad = 52000.0" in vehicle
-    changed = vehicle.replace("cornering_stiffness_front_n_rad = 52000.0",
-                              "cornering_stiffness_front_n_rad = 52500.0")  # +1 %
+    assert "lky_front = 0.58197140 " in vehicle
+    changed = vehicle.replace("lky_front = 0.58197140 ", "lky_front = 0.58779111 ")  # +1 %
     changed = changed.replace('mjcf = "sedan.xml"',
                               f'mjcf = "{REPO / "vehicle_mjcf" / "sedan.xml"}"')
+    changed = changed.replace('tir = "sedan_215_55R17.tir"',
+                              f'tir = "{REPO / "vehicle_mjcf" / "sedan_215_55R17.tir"}"')
     path = tmp_path / "vehicle.toml"
     path.write_text(changed)
     result = cli(*CHECK, "--set", f'vehicle_file="{path}"')
