@@ -61,7 +61,7 @@ def test_single_track_flags_every_sample_beyond_mu_g(tmp_path):
     stays below 4.9): each such sample is flagged, and the metrics count them."""
     vehicle = vehicle_file(tmp_path, friction_scale=0.5)
     mu = load_vehicle_params(vehicle).friction
-    assert mu == pytest.approx(0.5, rel=0.01)  # the .tir's mu_y at the static loads, halved
+    assert mu == pytest.approx(0.5, rel=1e-12)  # the .tir's mu_y at FNOMIN, halved
     result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle)})
     frame, metrics = result.timeseries, result.metrics
@@ -118,7 +118,7 @@ def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
     result = cli("run", LANE_STEP, "--plant", "single_track", "-c", "lqr", "-c", "cubic",
                  "--out", str(tmp_path))
     flags = [line for line in result.out.splitlines() if line.startswith("flag: ")]
-    assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 1.88 % of "
+    assert len(flags) == 1 and flags[0].startswith("flag: lqr: |a_y| > mu*g in 2.12 % of "
                                                    "samples (max 1.17 mu*g)")
     rows = pd.DataFrame([
         {"controller": "cubic", "status": "ok", "error": "", "friction_exceeded_fraction": 0.0,
@@ -411,9 +411,8 @@ def test_the_paper_cases_closest_to_a_limit_pass_the_checks():
 
 def test_a_spin_before_leaving_the_lane_is_now_named():
     """The cubic law on the ISO 3888-1 course at 80 km/h on the multi-body car spins out
-    (PAC2002 tires: -15.1° sideslip at 6.08 s; the simple Magic Formula: +15.2° at 4.84 s)
-    before its CG is 10 m off the lane (6.41 s with the simple law)."""
-    with pytest.raises(RunFailed, match=r"the car spins: sideslip -15\.\d° at t=6\.0"):
+    (15.2° sideslip at 4.84 s) before its CG is 10 m off the lane (6.41 s)."""
+    with pytest.raises(RunFailed, match=r"the car spins: sideslip \+15\.\d° at t=4\.8"):
         lkbench.run("iso3888_1", controller="cubic", plant="multibody")
 
 

@@ -217,8 +217,8 @@ def test_shipped_tire_gives_the_paper_cornering_stiffness_at_the_static_loads() 
 # ---------------------------------------------------------------- in the vehicle
 @pytest.fixture(scope="module")
 def turning() -> MultibodyPlant:
-    """The sedan in a steady left turn at 20 m/s, ~0.4 g (PAC2002, the default law)."""
-    plant = MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions())
+    """The sedan in a steady left turn at 20 m/s, ~0.4 g, on PAC2002 tires."""
+    plant = MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions(tire_law="pac2002"))
     plant.reset(Pose(0.0, 0.0, 0.0), 20.0)
     for k in range(500):
         plant.step(math.radians(2.75) if k > 10 else 0.0, 0.01)

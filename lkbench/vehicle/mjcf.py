@@ -86,23 +86,26 @@ def tire_params(
 
     Each axle's tire is the file's with LKY times the axle factor (``lky_front``,
     ``lky_rear``) and ``cornering_stiffness_scale``, LMUX and LMUY times
-    ``friction_scale``; the parameters of the simple laws (C_alpha, C_kappa, mu, E, sigma)
-    are its values at the axle's static load ``loads`` (front, rear) [N per tire].
+    ``friction_scale``. The simple laws, which know no load dependence, get the
+    cornering stiffness C_alpha and relaxation length at the axle's static load ``loads``
+    (front, rear) [N per tire] (the single-track model's C_f, C_r) and the other values
+    (C_kappa, mu, E) at the file's nominal load FNOMIN LFZO.
     """
     t = vehicle.spec.tire
 
     def one(lky: float, fz: float) -> tire.TireParams:
         tir = vehicle.tir.scaled(lky * cornering_stiffness_scale, t.friction_scale)
+        nominal = tir.nominal_load
         return tire.TireParams(
             cornering_stiffness=tir.cornering_stiffness(fz),
-            longitudinal_stiffness=tir.longitudinal_stiffness(fz),
-            friction=tir.lateral_friction(fz),
+            longitudinal_stiffness=tir.longitudinal_stiffness(nominal),
+            friction=tir.lateral_friction(nominal),
             unloaded_radius=tir.unloaded_radius,
             radial_stiffness=tir.vertical_stiffness,
             radial_damping=tir.vertical_damping,
             relaxation_length=tir.relaxation_length(fz) if t.relaxation else 0.0,
             shape_factor=tir.lateral_shape,
-            curvature_factor=tir.lateral_curvature(fz),
+            curvature_factor=tir.lateral_curvature(nominal),
             pac2002=tir.vector(),
         )
 

@@ -136,15 +136,14 @@ def load_vehicle_params(path: Path = DEFAULT_VEHICLE_FILE) -> VehicleParams:
     derived from the compiled MJCF (``lkbench.vehicle.mjcf.lumped_inertia``); the cornering
     stiffnesses are the ``.tir`` tire's at the static axle loads of that model, with the
     axle factors of the vehicle file (``lkbench.vehicle.mjcf.tire_params``, the same
-    numbers the multi-body plant's simple laws use); mu is the load-weighted mean of
-    the axles' mu_y; steering data come from the parameter file.
+    numbers the multi-body plant's simple laws use), mu the file's mu_y at its nominal
+    load; steering data come from the parameter file.
     """
     vehicle = VehicleFile(path)
     model = build_model(vehicle)
     lumped = lumped_inertia(model)
     loads = static_wheel_loads(lumped, float(np.linalg.norm(model.opt.gravity)))
     front, _, rear, _ = tire_params(vehicle, loads)
-    friction = (front.friction * loads[0] + rear.friction * loads[1]) / sum(loads)
     return VehicleParams(
         mass=lumped.mass,
         yaw_inertia=lumped.yaw_inertia,
@@ -155,7 +154,7 @@ def load_vehicle_params(path: Path = DEFAULT_VEHICLE_FILE) -> VehicleParams:
         track_rear=lumped.track_rear,
         cornering_stiffness_front=front.cornering_stiffness,
         cornering_stiffness_rear=rear.cornering_stiffness,
-        friction=friction,
+        friction=front.friction,
         rolling_radius=lumped.wheel_centre_height,
         steering_ratio=vehicle.spec.steering.ratio,
     )
