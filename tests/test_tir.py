@@ -23,6 +23,7 @@ import math
 import re
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from vehiclemodels.utils import tire_model as commonroad
@@ -212,6 +213,64 @@ def test_shipped_tire_gives_the_paper_cornering_stiffness_at_the_static_loads() 
     assert vehicle.spec.tire.lky_rear == 1.0 and rear == pytest.approx(1.0, abs=1e-5)
     front = SHIPPED.scaled(vehicle.spec.tire.lky_front).cornering_stiffness(4285.263)
     assert front == pytest.approx(52000.0, rel=1e-6)
+
+
+# ---------------------------------------------------------------- one wheel in MuJoCo
+def _one_wheel(sigma: float) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """A free wheel without gravity carrying the shipped tire, PAC2002 law."""
+    spec = mujoco.MjSpec()
+    spec.option.gravity = [0.0, 0.0, 0.0]
+    spec.worldbody.add_body(name="wheel", mass=20.0, inertia=[0.6, 1.0, 0.6]).add_freejoint()
+    tire.add_tires(spec, 1)
+    model = spec.compile()
+    params = tire.TireParams(
+        cornering_stiffness=1.0, longitudinal_stiffness=1.0, friction=1.0,
+        unloaded_radius=R0, radial_stiffness=SHIPPED.vertical_stiffness,
+        radial_damping=SHIPPED.vertical_damping, relaxation_length=sigma,
+        pac2002=SHIPPED.vector())  # fmt: skip
+    tire.configure(model, ["wheel"], [params], tire.TireLaw.PAC2002, min_speed=1.0)
+    tire.install()
+    return model, mujoco.MjData(model)
+
+
+def _roll(model: mujoco.MjModel, data: mujoco.MjData) -> tire.TireOutputs:
+    """The wheel 20 mm into the road at 20 m/s, sliding left at 0.6 m/s, slip ratio +2 %."""
+    height, speed = R0 - 0.02, 20.0
+    data.qpos[:3] = [0.0, 0.0, height]
+    data.qvel[:6] = [speed, 0.6, 0.0, 0.0, speed * 1.02 / height, 0.0]
+    mujoco.mj_forward(model, data)
+    return tire.TireOutputs(model, data)
+
+
+def test_one_wheel_applies_the_pac2002_force_and_aligning_moment() -> None:
+    model, data = _one_wheel(0.0)
+    out = _roll(model, data)
+    fz = SHIPPED.vertical_stiffness * 0.02
+    assert out.fz[0] == pytest.approx(fz, rel=1e-9)
+    assert out.kappa[0] == pytest.approx(0.02, rel=1e-9)
+    assert out.tan_alpha[0] == pytest.approx(0.6 / 20.0, rel=1e-9)
+    fx, fy = _commonroad(SHIPPED, fz, 0.02, 0.03)
+    assert (out.fx[0], out.fy[0]) == pytest.approx((fx, fy), rel=1e-9)
+    assert out.fy[0] < 0 < out.mz[0]  # ISO: a slip to the left, a force to the right
+    # on the free joint: the force, and r x F + M_z n about the centre, r = (0, 0, -r_l)
+    force = np.array([out.fx[0], out.fy[0], out.fz[0]])
+    moment = np.cross([0.0, 0.0, -(R0 - 0.02)], force) + np.array([0.0, 0.0, out.mz[0]])
+    np.testing.assert_allclose(data.qfrc_passive[:3], force, rtol=1e-9)
+    np.testing.assert_allclose(data.qfrc_passive[3:], moment, rtol=1e-9, atol=1e-9)
+
+
+def test_one_wheel_relaxes_over_the_load_dependent_length() -> None:
+    """With relaxation on, PAC2002 lags tan(alpha) over sigma_alpha = PTY1 sin(2 atan(F_z /
+    (PTY2 FNOMIN))) R0 at the current load: one backward-Euler step from rest."""
+    model, data = _one_wheel(1.0)  # > 0: on; the length comes from the .tir
+    out = _roll(model, data)
+    fz = SHIPPED.vertical_stiffness * 0.02
+    sigma = SHIPPED["PTY1"] * math.sin(2 * math.atan(fz / (SHIPPED["PTY2"] * SHIPPED[
+        "FNOMIN"]))) * R0
+    gain = model.opt.timestep * 20.0 / sigma
+    relaxed = gain / (1 + gain) * 0.03
+    assert out.tan_alpha_relaxed[0] == pytest.approx(relaxed, rel=1e-9)
+    assert out.fy[0] == pytest.approx(_law(SHIPPED, fz, 0.02, relaxed)[1], rel=1e-9)
 
 
 # ---------------------------------------------------------------- in the vehicle

@@ -346,6 +346,11 @@ class TireOutputs:
         return self._table[:, 4]
 
     @property
+    def tan_alpha_relaxed(self) -> np.ndarray:
+        """tan(alpha) after the relaxation (the law's input; = ``tan_alpha`` without)."""
+        return self._table[:, 5]
+
+    @property
     def loaded_radius(self) -> np.ndarray:
         return self._table[:, 6]
 
