@@ -32,8 +32,9 @@ from vehiclemodels.utils.tireParameters import TireParameters
 from lkbench.errors import ConfigError
 from lkbench.interfaces import Pose
 from lkbench.vehicle import tire
+from lkbench.vehicle.mjcf import build_model
 from lkbench.vehicle.multibody import MultibodyOptions, MultibodyPlant
-from lkbench.vehicle.params import Perturbation
+from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.tir import TirFile, read_tir
 from lkbench.vehicle.vehicle_file import DEFAULT_VEHICLE_FILE, VEHICLE_DIR, VehicleFile
 
@@ -271,6 +272,21 @@ def test_one_wheel_relaxes_over_the_load_dependent_length() -> None:
     relaxed = gain / (1 + gain) * 0.03
     assert out.tan_alpha_relaxed[0] == pytest.approx(relaxed, rel=1e-9)
     assert out.fy[0] == pytest.approx(_law(SHIPPED, fz, 0.02, relaxed)[1], rel=1e-9)
+
+
+def test_the_cornering_stiffness_perturbation_scales_lky_on_every_wheel() -> None:
+    """Sweeps of cornering_stiffness_scale act through LKY: the whole K_y(F_z) curve of
+    PAC2002 and the simple laws' C_alpha scale alike, as the single track's C_f, C_r."""
+    vehicle = VehicleFile()
+    lky = vehicle.spec.tire
+    model = build_model(vehicle, cornering_stiffness_scale=1.3)
+    table = model.numeric(tire.NUMERIC_NAME).data[tire.N_HEADER:].reshape(4, tire.N_PARAMS)
+    pac = table[:, tire.N_SIMPLE:]
+    expected = np.array([lky.lky_front] * 2 + [lky.lky_rear] * 2) * 1.3
+    np.testing.assert_allclose(pac[:, tire.PAC_KEYS.index("LKY")], expected, rtol=1e-12)
+    params = Perturbation(cornering_stiffness_scale=1.3).apply(load_vehicle_params())
+    np.testing.assert_allclose(table[:, 4], [params.cornering_stiffness_front] * 2
+                               + [params.cornering_stiffness_rear] * 2, rtol=1e-12)
 
 
 # ---------------------------------------------------------------- in the vehicle
