@@ -29,8 +29,9 @@ def test_check_passes_on_main(cli):
 
 def test_check_fails_when_a_vehicle_parameter_moves(cli, tmp_path):
     vehicle = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text()
-    assert "lky_front = 0.58197140 " in vehicle
-    changed = vehicle.replace("lky_front = 0.58197140 ", "lky_front = 0.58779111 ")  # +1 %
+    assert "lky_front = 0.5819714061376149 " in vehicle
+    changed = vehicle.replace("lky_front = 0.5819714061376149 ",
+                              "lky_front = 0.5877911201989910 ")  # +1 %
     changed = changed.replace('mjcf = "sedan.xml"',
                               f'mjcf = "{REPO / "vehicle_mjcf" / "sedan.xml"}"')
     changed = changed.replace('tir = "sedan_215_55R17.tir"',

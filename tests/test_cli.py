@@ -56,7 +56,7 @@ def test_resolved_config_keeps_a_relative_vehicle_file_reachable(cli, tmp_path):
         "name": "short", "duration_s": 2.0,
         "vehicle_file": str(Path("..") / "vehicle" / "vehicle.toml")}
     (tmp_path / "vehicle").mkdir()
-    for name in ("vehicle.toml", "sedan.xml"):
+    for name in ("vehicle.toml", "sedan.xml", "sedan_215_55R17.tir"):
         (tmp_path / "vehicle" / name).write_text((vehicle_dir / name).read_text())
     scenario.write_text(tomli_w.dumps(data))
     first = cli("run", str(scenario), "-c", "cubic", "--plant", "single_track", "--json",

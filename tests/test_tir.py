@@ -214,6 +214,9 @@ def test_shipped_tire_gives_the_paper_cornering_stiffness_at_the_static_loads() 
     assert vehicle.spec.tire.lky_rear == 1.0 and rear == pytest.approx(1.0, abs=1e-5)
     front = SHIPPED.scaled(vehicle.spec.tire.lky_front).cornering_stiffness(4285.263)
     assert front == pytest.approx(52000.0, rel=1e-6)
+    params = load_vehicle_params()  # at the compiled car's static loads: the paper's values
+    assert params.cornering_stiffness_front == pytest.approx(52000.0, rel=1e-12)
+    assert params.cornering_stiffness_rear == pytest.approx(80000.0, rel=1e-12)
 
 
 # ---------------------------------------------------------------- one wheel in MuJoCo
@@ -338,7 +341,8 @@ GOOD = TIR.read_text()
 
 
 @pytest.mark.parametrize(("change", "key", "message"), [
-    (("PKY1                     = -23.615124", "PKY1 = 23.6"), "PKY1", "must be negative"),
+    (("PKY1                     = -23.615123583036006", "PKY1 = 23.6"), "PKY1",
+     "must be negative"),
     (("PDY1                     = 1.00", "PDY1 = one"), "PDY1", "not a number: 'one'"),
     (("FNOMIN                   = 4000.0", ""), "FNOMIN", "missing in [VERTICAL]"),
     (("PROPERTY_FILE_FORMAT     = 'PAC2002'", "PROPERTY_FILE_FORMAT = 'MF_61'"),
