@@ -21,8 +21,9 @@ import mujoco
 import numpy as np
 
 from lkbench.errors import LkbenchError
-from lkbench.vehicle.mjcf import build_model, lumped_inertia
-from lkbench.vehicle.params import GRAVITY, Perturbation
+from lkbench.vehicle.mjcf import build_model, lumped_inertia, tire_params
+from lkbench.vehicle.params import GRAVITY, Perturbation, load_vehicle_params
+from lkbench.vehicle.tire import TireParams
 from lkbench.vehicle.vehicle_file import VehicleFile
 
 UNSPRUNG = ("wheel_", "knuckle_", "rear_axle")
@@ -199,14 +200,25 @@ def _rear_axle(data: mujoco.MjData, model: mujoco.MjModel, track: float) -> Axle
     )
 
 
+def _axle_tires(vehicle: VehicleFile, vehicle_path: str,
+                scale: float) -> tuple[TireParams, TireParams]:
+    """The front and rear tire of the simple laws: the ``.tir``'s at the static loads of
+    the unperturbed car (``tire_params``, the single-track model's C_f, C_r)."""
+    nominal = load_vehicle_params(Path(vehicle_path))
+    weight = 0.5 * GRAVITY * nominal.mass / (nominal.a + nominal.b)  # per tire
+    front, _, rear, _ = tire_params(vehicle, (weight * nominal.b, weight * nominal.a), scale)
+    return front, rear
+
+
 @lru_cache(maxsize=16)
 def commonroad_values(vehicle_path: str, perturbation: Perturbation) -> CommonRoadValues:
     """CommonRoad MB parameters of the vehicle file at ``vehicle_path``, perturbed.
 
     The added mass is a body of the chassis (sprung); a lateral offset of it moves the
     CG sideways, which CommonRoad's symmetric model ignores. Tire: the per-tire
-    cornering stiffness C of the vehicle file (times the perturbation's scale) at the
-    static load of each axle, so p_ky1 = -C / F_z (CommonRoad's K_y = p_ky1 F_z).
+    cornering stiffness C of the single-track model (the ``.tir``'s at the unperturbed
+    static load, times the perturbation's scale) at the static load of each axle, so
+    p_ky1 = -C / F_z (CommonRoad's K_y = p_ky1 F_z).
     """
     vehicle = VehicleFile(Path(vehicle_path))
     model = build_model(vehicle, added_mass=perturbation.added_mass,
@@ -226,6 +238,8 @@ def commonroad_values(vehicle_path: str, perturbation: Perturbation) -> CommonRo
     # m_s g b/l + m_u g, are lkbench's when the unsprung mass is split b : a.
     a, b = lumped.a, lumped.b
     m_u = m_uf + m_ur
+    front_tire, rear_tire = _axle_tires(vehicle, vehicle_path,
+                                        perturbation.cornering_stiffness_scale)
     front = _front_axle(data, model, lumped.track_front)
     rear = _rear_axle(data, model, lumped.track_rear)
     spin = model.body_inertia[model.body("wheel_rl").id][1]
@@ -239,25 +253,23 @@ def commonroad_values(vehicle_path: str, perturbation: Perturbation) -> CommonRo
         # CommonRoad's auxiliary roll stiffness acts with the opposite sign (negative stiffens)
         "K_tsf": -front.extra_roll_stiffness, "K_tsr": -rear.extra_roll_stiffness,
         "T_f": lumped.track_front, "T_r": lumped.track_rear,
-        "K_zt": vehicle.spec.tire.radial_stiffness_n_m,
+        "K_zt": front_tire.radial_stiffness,
         "h_cg": lumped.cg[2], "h_s": cg_s[2],
         "h_raf": front.roll_centre_height, "h_rar": rear.roll_centre_height,
         "I_uf": inertia_uf[0, 0], "I_ur": inertia_ur[0, 0], "I_y_w": float(spin),
         "R_w": lumped.wheel_centre_height,
         "D_r": -2.0 / lumped.track_rear,
     }  # fmt: skip
-    t = vehicle.spec.tire
-    scale = perturbation.cornering_stiffness_scale
     load_f = 0.5 * GRAVITY * lumped.mass * b / (a + b)  # per tire
     load_r = 0.5 * GRAVITY * lumped.mass * a / (a + b)
-    tire = {"p_dy1": t.friction_coefficient, "p_dx1": t.friction_coefficient,
-            "p_cy1": t.magic_formula_shape, "p_ey1": t.magic_formula_curvature,
+    tire = {"p_dy1": front_tire.friction, "p_dx1": front_tire.friction,
+            "p_cy1": front_tire.shape_factor, "p_ey1": front_tire.curvature_factor,
             **dict.fromkeys(NO_OFFSETS, 0.0)}
     return CommonRoadValues(
         body={k: float(v) for k, v in body.items()},
         tire=tire,
-        front=AxleTire(-scale * t.cornering_stiffness_front_n_rad / load_f,
-                       t.longitudinal_stiffness_n / load_f),
-        rear=AxleTire(-scale * t.cornering_stiffness_rear_n_rad / load_r,
-                      t.longitudinal_stiffness_n / load_r),
+        front=AxleTire(-front_tire.cornering_stiffness / load_f,
+                       front_tire.longitudinal_stiffness / load_f),
+        rear=AxleTire(-rear_tire.cornering_stiffness / load_r,
+                      rear_tire.longitudinal_stiffness / load_r),
     )
