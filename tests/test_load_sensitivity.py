@@ -44,11 +44,11 @@ def _variant(folder: Path, stabilizer_scale: float = 1.0, cg_shift_m: float = 0.
 
 
 def _iso4138(folder: Path, vehicle: Path, speeds: list[float]) -> dict[str, Any]:
-    """The shipped ISO 4138 manoeuvre on the multi-body plant (PAC2002) of ``vehicle``."""
+    """The shipped ISO 4138 manoeuvre on the multi-body plant (default options: the
+    PAC2002 tire) of ``vehicle``."""
     data = read_toml(scenario_dir() / "maneuvers" / "iso4138_constant_radius.toml") | {
         "speeds_m_s": speeds, "vehicle_file": str(vehicle),
-        "models": [{"label": "multibody", "plant": "multibody",
-                    "options": {"tire_law": "pac2002"}}],
+        "models": [{"label": "multibody", "plant": "multibody"}],
     }  # fmt: skip
     path = folder / "iso4138.toml"
     path.write_text(tomli_w.dumps(data))

@@ -311,7 +311,7 @@ def test_a_spin_ends_the_run_at_the_first_sample_beyond_the_limit():
     free = _unchecked({}, **{"plants.multibody.max_sideslip_deg": 90.0}).timeseries
     sideslip = np.degrees(np.abs(np.arctan2(free["vy_m_s"], free["vx_m_s"])))
     first = float(free["time_s"][np.argmax(sideslip > 1.0)])
-    assert 1.5 < sideslip.max() < 15.0  # the reference run: ~2.3°, far from 15°
+    assert 1.3 < sideslip.max() < 15.0  # the reference run: 1.48° (PAC2002), far from 15°
     with pytest.raises(RunFailed, match=rf"sideslip [+-]1\.\d° at t={first:.3f} s \(limit "
                                         r"max_sideslip_deg = 1\)"):
         _unchecked({}, **{"plants.multibody.max_sideslip_deg": 1.0})
@@ -419,9 +419,10 @@ def test_the_paper_cases_closest_to_a_limit_pass_the_checks():
 
 
 def test_a_spin_before_leaving_the_lane_is_now_named():
-    """The cubic law on the ISO 3888-1 course at 80 km/h on the multi-body car spins out
-    (15.2° sideslip at 4.84 s) before its CG is 10 m off the lane (6.41 s)."""
-    with pytest.raises(RunFailed, match=r"the car spins: sideslip \+15\.\d° at t=4\.8"):
+    """The cubic law on the ISO 3888-1 course at 80 km/h on the multi-body car (PAC2002
+    tires) spins out (-15.2° sideslip at 5.91 s; with the simple Magic Formula +15.2° at
+    4.84 s) with its CG 1.0 m from the course's centre line."""
+    with pytest.raises(RunFailed, match=r"the car spins: sideslip -15\.\d° at t=5\.9"):
         lkbench.run("iso3888_1", controller="cubic", plant="multibody")
 
 

@@ -21,7 +21,7 @@ from lkbench.interfaces import Pose
 from lkbench.vehicle import resistance, tire
 from lkbench.vehicle.mjcf import WHEELS, build_model, lumped_inertia
 from lkbench.vehicle.multibody import BRAKES, TRAVEL_KEYS, MultibodyOptions, MultibodyPlant
-from lkbench.vehicle.params import Perturbation
+from lkbench.vehicle.params import GRAVITY, Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
 from tests.test_bad_inputs import GOOD_VEHICLE, assert_clean_failure
 from tests.test_physical_validity import SEDAN, vehicle_file
@@ -142,7 +142,9 @@ def test_saturated_brakes_follow_the_closed_form_and_the_split(tmp_path: Path) -
 
 def test_a_hard_stop_locks_the_front_wheels_but_never_spins_them_backwards() -> None:
     """6000 N m with 70 % front locks the front wheels (2100 N m each > mu F_z r): the car
-    decelerates at the friction limit, no wheel turns backwards, the speed is reached."""
+    decelerates at the locked tires' sliding friction, no wheel turns backwards, the speed
+    is reached. The PAC2002 tire slides at kappa = -1 with -F_x/F_z of 0.74-0.80 over the
+    loads of the stop (2-6 kN, the .tir's closed form), below its peak mu_x of ~1.1."""
     plant = MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions())
     plant.reset(Pose(0.0, 0.0, 0.0), 25.0)
     m = plant.model
@@ -153,9 +155,15 @@ def test_a_hard_stop_locks_the_front_wheels_but_never_spins_them_backwards() -> 
         speed.append(plant.step(0.0, 0.01).vx)
         slowest = min(slowest, plant.data.qvel[spin].min())
     # mean over 0.5-1.5 s: the chassis point's fore-aft vibration of the first tenths of a
-    # second (up to 14 m/s^2 over one step) averages out; 9.06 m/s^2 measured
+    # second (up to 14 m/s^2 over one step) averages out; 7.55 m/s^2 measured (9.06 with
+    # the simple Magic Formula, which does not fall off past its peak)
     deceleration = (speed[50] - speed[150]) / 1.0
-    assert 8.5 < deceleration < 9.81 + 0.3  # at mu g plus the road load, not beyond
+    tir = VehicleFile().tir
+    sliding = [-tire.pac2002(tir.vector(), tir.unloaded_radius, fz, -1.0, 0.0)[0] / fz
+               for fz in (2000.0, 6000.0)]
+    # the locked tires slide: their sliding friction over the stop's loads times g, plus at
+    # most the road load (0.3 m/s^2)
+    assert min(sliding) * GRAVITY < deceleration < max(sliding) * GRAVITY + 0.3
     assert 0.0 < slowest < 2.0  # locked fronts, held (not reversed) by their brakes
     assert speed[-1] == pytest.approx(10.0, abs=0.05)
 
@@ -195,10 +203,11 @@ def _hard_turn(vehicle: VehicleFile) -> tuple[float, float]:
 
 
 def test_the_stops_hold_the_wheels_in_a_hard_turn(tmp_path: Path) -> None:
-    """Without stops (their travel set out of reach) the outer front wheel goes 234 mm up;
-    with them it stays on its bump stop, within its 30 mm crush."""
+    """Without stops (their travel set out of reach) the outer front wheel goes 199 mm up
+    (234 mm with the simple Magic Formula), past the crushed stop (150 mm); with them it
+    stays on its bump stop, within its 30 mm crush."""
     free = VehicleFile(vehicle_file(tmp_path, bump_travel_m=5.0, rebound_travel_m=5.0))
-    assert _hard_turn(free)[0] > 0.2
+    assert _hard_turn(free)[0] > 0.18
     highest, lowest = _hard_turn(VehicleFile())
     assert 0.12 < highest < 0.15 and lowest > -0.10
 

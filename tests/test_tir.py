@@ -296,7 +296,7 @@ def test_the_cornering_stiffness_perturbation_scales_lky_on_every_wheel() -> Non
 @pytest.fixture(scope="module")
 def turning() -> MultibodyPlant:
     """The sedan in a steady left turn at 20 m/s, ~0.4 g, on PAC2002 tires."""
-    plant = MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions(tire_law="pac2002"))
+    plant = MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions())
     plant.reset(Pose(0.0, 0.0, 0.0), 20.0)
     for k in range(500):
         plant.step(math.radians(2.75) if k > 10 else 0.0, 0.01)

@@ -94,9 +94,9 @@ class MultibodyOptions(StrictModel):
     timestep_s: float = Field(default=0.001, ge=MIN_TIMESTEP_S)
     """Physics step [s]; at most half the stiffest constraint time constant (``solref``) of
     the MJCF, and ``RELAXATION_TIMESTEP_S`` with tire relaxation (checked when built)."""
-    tire_law: Literal["pac2002", "magic_formula", "fiala", "linear"] = "magic_formula"
-    """``pac2002``: the vehicle's ``.tir`` Magic Formula (load-dependent, combined slip,
-    aligning moment on the steering); the others are simple laws with the ``.tir``'s
+    tire_law: Literal["pac2002", "magic_formula", "fiala", "linear"] = "pac2002"
+    """``pac2002`` (default): the vehicle's ``.tir`` Magic Formula (load-dependent, combined
+    slip, aligning moment on the steering); the others are simple laws with the ``.tir``'s
     values at the static loads, the single-track model's tires (docs/model.md)."""
     speed_bandwidth_rad_s: float = Field(default=2.0, gt=0.0, le=20.0)
     """Closed-loop bandwidth of the speed controller (critically damped PI) [rad/s]; a car's
