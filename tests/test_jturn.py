@@ -48,7 +48,8 @@ def test_single_track_matches_the_closed_form_steady_state(study: tuple[dict, Pa
 def test_multibody_runs_are_clean(study: tuple[dict, Path]) -> None:
     summary, _ = study
     for case in summary["cases"].values():
-        for label in ("multibody", "multibody_fiala", "multibody_linear_tires"):
+        for label in ("multibody", "multibody_magic_formula", "multibody_fiala",
+                      "multibody_linear_tires"):
             values = case["models"][label]
             assert values["loop_closure_max_m"] < 5e-4
             assert values["speed_error_max_m_s"] < 0.1
@@ -57,10 +58,10 @@ def test_multibody_runs_are_clean(study: tuple[dict, Path]) -> None:
 def test_acceptance_agreement_with_the_single_track_model(study: tuple[dict, Path]) -> None:
     """Issue 3: steady yaw rate and a_y within 5 % at 34 deg and 3 % at 10 deg, held by the
     multi-body car on the single-track model's tire law (linear, C_alpha at the static
-    loads) and, at 10 deg, on the Fiala law."""
+    loads) and on the simple Magic Formula, and at 10 deg on the Fiala law."""
     summary, _ = study
     assert check_agreement(summary, {"34deg": 5.0, "10deg": 3.0},
-                           ["multibody_linear_tires"]) == []
+                           ["multibody_linear_tires", "multibody_magic_formula"]) == []
     assert check_agreement(summary, {"10deg": 3.0}, ["multibody_fiala"]) == []
 
 

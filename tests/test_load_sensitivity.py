@@ -63,9 +63,9 @@ def test_a_stiffer_front_stabilizer_raises_the_understeer_gradient(tmp_path: Pat
     """4x the front stabilizer: more front load transfer, less front cornering stiffness
     (the degressive K_y(F_z)), more understeer. Load transfer acts on the axle's force to
     second order in a_y, so it shows where the tires work: the local gradient at 5.3 m/s^2
-    (22 -> 24 m/s on the 100 m circle). Measured 5.79 -> 6.10 deg/g. Below ~4.5 m/s^2 the
-    geometry's roll understeer, which the stiffer bar reduces, weighs more (fitted
-    gradient to 2 m/s^2: 2.66 -> 2.38 deg/g; docs/vehicle.md)."""
+    (22 -> 24 m/s on the 100 m circle). Measured 6.23 -> 6.52 deg/g at 5.7 m/s^2. Below
+    ~4.5 m/s^2 the geometry's roll understeer, which the stiffer bar reduces, weighs more
+    (fitted gradient to 2 m/s^2: 2.74 -> 2.45 deg/g; docs/vehicle.md)."""
     speeds = [8.0, 14.0, 22.0, 24.0]
     local = {}
     for scale in (1.0, 4.0):
@@ -102,7 +102,8 @@ def test_load_moved_rearward_changes_the_gradient_as_the_load_sensitivity_predic
     """The chassis CG 0.2 m rearward (the car's CG 0.18 m): less front and more rear load
     lower the front and raise the rear K_y, which takes back part of the geometric drop of
     the understeer gradient. Predicted from the .tir and the single-track formula: -0.52
-    deg/g (with load-independent C: -0.89); measured on the multi-body car -0.55."""
+    deg/g (with load-independent C: -0.89); measured on the multi-body car -0.55
+    (2.73 -> 2.18 deg/g)."""
     speeds = [8.0, 10.0, 12.0, 14.0]
     measured, predicted = {}, {}
     for shift in (0.0, -0.2):
