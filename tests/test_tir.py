@@ -324,8 +324,8 @@ def test_steering_wheel_torque_of_a_04_g_turn(turning) -> None:
     """Virtual work through the steering: the rack force the drive holds is the front
     aligning moments over the rack-to-road-wheel-angle slope, so the steering-wheel
     torque is about -(M_z,fl + M_z,fr) / i_s (within 10 %: kingpin inclination, rack
-    damping). Measured ~7 N m at 0.41 g; Segel (1964) found 17 ft lb/g (9.4 N m at 0.41 g)
-    the drivers' optimum of an unassisted car."""
+    damping). Measured 7.4 N m at 0.40 g (statics 7.0); Segel (1964) found 17 ft lb/g
+    (9.2 N m at 0.40 g) the drivers' optimum of an unassisted car."""
     state = turning.step(math.radians(2.75), 0.01)  # one more period of the steady turn
     ay = state.ay
     assert 3.6 < ay < 4.4
