@@ -59,23 +59,26 @@ def vehicle_file(tmp_path: Path, **changes: float) -> Path:
 def test_single_track_flags_every_sample_beyond_mu_g(tmp_path):
     """At mu = 0.5 the linear tires give 11.5 m/s^2 in the lane change (the multi-body car
     stays below 4.9): each such sample is flagged, and the metrics count them."""
-    vehicle = vehicle_file(tmp_path, friction_coefficient=0.5)
+    vehicle = vehicle_file(tmp_path, friction_scale=0.5)
+    mu = load_vehicle_params(vehicle).friction
+    assert mu == pytest.approx(0.5, rel=1e-12)  # the .tir's mu_y at FNOMIN, halved
     result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle)})
     frame, metrics = result.timeseries, result.metrics
-    beyond = np.abs(frame["ay_m_s2"].to_numpy()) > 0.5 * 9.81
+    beyond = np.abs(frame["ay_m_s2"].to_numpy()) > mu * 9.81
     assert metrics["a_y_max_m_s2"] > 11.0 and beyond.sum() > 50
     assert np.array_equal(frame["friction_exceeded"].to_numpy(), beyond.astype(float))
     assert metrics["friction_exceeded_fraction"] == pytest.approx(beyond.mean(), abs=1e-15)
-    assert metrics["a_y_over_mu_g_max"] == pytest.approx(metrics["a_y_max_m_s2"] / 4.905)
+    assert metrics["a_y_over_mu_g_max"] == pytest.approx(metrics["a_y_max_m_s2"] / (mu * 9.81))
 
 
 def test_fiala_tires_keep_the_single_track_car_within_mu_g(tmp_path):
-    vehicle = vehicle_file(tmp_path, friction_coefficient=0.5)
+    vehicle = vehicle_file(tmp_path, friction_scale=0.5)
     result = lkbench.run(LANE_STEP, controller="lqr", plant="single_track",
                          overrides={"vehicle_file": str(vehicle),
                                     "plants.single_track.tire_law": "fiala"})
-    assert result.metrics["a_y_max_m_s2"] <= 0.5 * GRAVITY * (1 + 1e-12)
+    mu = load_vehicle_params(vehicle).friction
+    assert result.metrics["a_y_max_m_s2"] <= mu * GRAVITY * (1 + 1e-12)
     assert result.metrics["friction_exceeded_fraction"] == 0.0
     assert not result.timeseries["friction_exceeded"].any()
 
@@ -198,12 +201,12 @@ def test_the_refused_timestep_is_the_one_that_breaks_the_settled_start():
 
 
 def test_tire_relaxation_needs_the_short_step(cli, tmp_path):
-    vehicle = vehicle_file(tmp_path, relaxation_length_m=0.3)
+    vehicle = vehicle_file(tmp_path, relaxation="true")
     base = ["run", "lane_change", "-c", "cubic", "--plant", "multibody", "--json",
             "--set", f'vehicle_file="{vehicle}"']
     refused = cli(*base, "--out", str(tmp_path / "out"))
     assert_clean_failure(refused, "plants.multibody.timestep_s: must be at most 0.0005 s with "
-                                  "tire relaxation (relaxation_length_m = 0.3", tmp_path / "out")
+                                  "tire relaxation (tire.relaxation = true", tmp_path / "out")
     runs = {}
     for step in (RELAXATION_TIMESTEP_S, RELAXATION_TIMESTEP_S / 2):
         result = cli(*base, "--set", f"plants.multibody.timestep_s={step}",
@@ -217,7 +220,7 @@ def test_tire_relaxation_needs_the_short_step(cli, tmp_path):
 
 def test_at_the_refused_step_the_state_checks_end_the_unstable_run(tmp_path):
     """The option bound is the first line; the loop-closure check is the net behind it."""
-    plant = MultibodyPlant(VehicleFile(vehicle_file(tmp_path, relaxation_length_m=0.3)),
+    plant = MultibodyPlant(VehicleFile(vehicle_file(tmp_path, relaxation="true")),
                            Perturbation(), MultibodyOptions(timestep_s=0.001))
     plant.reset(Pose(0.0, 0.0, 0.0), 22.0)
     with pytest.raises(RunFailed, match="a kinematic loop is open by"):
@@ -248,22 +251,26 @@ def test_relaxation_lag_is_backward_euler_and_stable_at_a_large_gain():
 
 # --- multi-body: the state checks ---------------------------------------------------------
 
-LIMITS = validity.Limits(bump_m=0.1, rebound_m=0.1, max_sideslip=math.radians(15))
+LIMITS = validity.Limits(bump_m=0.1, rebound_m=0.1, crush_m=0.02, max_sideslip=math.radians(15))
 WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
 
 
 @pytest.mark.parametrize(("loads", "gap", "travel", "vy", "message"), [
     ([4000.0] * 4, 0.0006, [0.0] * 4, 0.0, "a kinematic loop is open by 0.60 mm"),
     ([4000.0, 0.0, 4000.0, 4000.0], 0.0, [0.0] * 4, 0.0, "wheel fr lifted off"),
-    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.101, 0.0], 0.0, "wheel rl is 101 mm up in bump"),
-    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.0, -0.102], 0.0, "wheel rr is 102 mm down in rebound"),
+    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.121, 0.0], 0.0,
+     "wheel rl is 121 mm up in bump at t=1.000 s: its bump stop (at 100 mm) is crushed "
+     "beyond its 20 mm"),
+    ([4000.0] * 4, 0.0, [0.0, 0.0, 0.0, -0.122], 0.0,
+     "wheel rr is 122 mm down in rebound at t=1.000 s: its rebound stop (at 100 mm) is "
+     "crushed beyond its 20 mm"),
     ([4000.0] * 4, 0.0, [0.0] * 4, -5.8, "the car spins: sideslip -16.2°"),
 ], ids=["loop", "lift-off", "bump", "rebound", "spin"])
 def test_each_state_check_names_what_broke(loads, gap, travel, vy, message):
     with pytest.raises(RunFailed, match=re.escape(message)):
         validity.check_state(loads, gap, travel, vy, 20.0, WHEELS, LIMITS, "at t=1.000 s")
-    validity.check_state([4000.0] * 4, 0.0004, [0.099, -0.099, 0.0, 0.0], 5.3, 20.0, WHEELS,
-                         LIMITS, "at t=1.000 s")  # within every limit: no error
+    validity.check_state([4000.0] * 4, 0.0004, [0.119, -0.119, 0.0, 0.0], 5.3, 20.0, WHEELS,
+                         LIMITS, "at t=1.000 s")  # within every limit (on a stop): no error
 
 
 def test_settled_loads_must_carry_the_weight():
@@ -274,12 +281,15 @@ def test_settled_loads_must_carry_the_weight():
         validity.check_settled(np.array([3775.0] * 4), weight, 0.0, [0.0] * 4, WHEELS, LIMITS)
 
 
-def test_an_overloaded_car_on_its_bump_stops_is_refused_at_the_start(cli, tmp_path):
+def test_an_overloaded_car_that_crushes_its_bump_stops_is_refused_at_the_start(cli, tmp_path):
+    """3000 kg (336 mm of travel before the stops) now runs on its stops; 5000 kg crushes
+    them."""
     result = cli("run", "lane_change", "-c", "cubic", "--plant", "multibody",
-                 "--set", "perturbation.added_mass_kg=3000", "--out", str(tmp_path / "out"))
+                 "--set", "perturbation.added_mass_kg=5000", "--out", str(tmp_path / "out"))
     assert result.code == 1
-    assert result.err.strip() == ("error: multibody plant: wheel fl is 336 mm up in bump at "
-                                  "the settled start, beyond the bump stop at 120 mm")
+    assert result.err.strip() == ("error: multibody plant: wheel fl is 164 mm up in bump at "
+                                  "the settled start: its bump stop (at 120 mm) is crushed "
+                                  "beyond its 30 mm")
     assert not (tmp_path / "out").exists()
 
 
@@ -301,7 +311,7 @@ def test_a_spin_ends_the_run_at_the_first_sample_beyond_the_limit():
     free = _unchecked({}, **{"plants.multibody.max_sideslip_deg": 90.0}).timeseries
     sideslip = np.degrees(np.abs(np.arctan2(free["vy_m_s"], free["vx_m_s"])))
     first = float(free["time_s"][np.argmax(sideslip > 1.0)])
-    assert 1.5 < sideslip.max() < 15.0  # the reference run: ~2.3°, far from 15°
+    assert 1.3 < sideslip.max() < 15.0  # the reference run: 1.48° (PAC2002), far from 15°
     with pytest.raises(RunFailed, match=rf"sideslip [+-]1\.\d° at t={first:.3f} s \(limit "
                                         r"max_sideslip_deg = 1\)"):
         _unchecked({}, **{"plants.multibody.max_sideslip_deg": 1.0})
@@ -309,7 +319,7 @@ def test_a_spin_ends_the_run_at_the_first_sample_beyond_the_limit():
 
 def test_wheel_travel_is_the_wheel_height_in_the_chassis_frame(tmp_path):
     """The travel columns recomputed from the recorded qpos with quaternions (not the
-    plant's rotation matrices), and the bump stop ending the run at the first sample
+    plant's rotation matrices), and a crushed bump stop ending the run at the first sample
     beyond it."""
     result = _unchecked({})
     frame, qpos = result.timeseries, result.trajectory.qpos
@@ -344,10 +354,12 @@ def test_wheel_travel_is_the_wheel_height_in_the_chassis_frame(tmp_path):
     assert np.allclose(heights() - design, frame.loc[0, columns].to_numpy(), atol=1e-9)
     bump = frame[columns].to_numpy().max(axis=1)
     assert 0.03 < bump.max() < 0.12
-    first = float(frame["time_s"][np.argmax(bump > 0.03)])
-    stop = vehicle_file(tmp_path, bump_travel_m=0.03)
-    with pytest.raises(RunFailed, match=rf"mm up in bump at t={first:.3f} s, beyond the bump "
-                                        r"stop at 30 mm"):
+    # a stop at 30 mm, too soft to hold (1 N/m), solid after 1 mm: the run ends at the
+    # first sample beyond 31 mm
+    first = float(frame["time_s"][np.argmax(bump > 0.031)])
+    stop = vehicle_file(tmp_path, bump_travel_m=0.03, stop_stiffness_n_m=1.0, stop_crush_m=0.001)
+    with pytest.raises(RunFailed, match=rf"mm up in bump at t={first:.3f} s: its bump stop "
+                                        r"\(at 30 mm\) is crushed beyond its 1 mm"):
         _unchecked({"vehicle_file": str(stop)})
 
 
@@ -407,9 +419,10 @@ def test_the_paper_cases_closest_to_a_limit_pass_the_checks():
 
 
 def test_a_spin_before_leaving_the_lane_is_now_named():
-    """The cubic law on the ISO 3888-1 course at 80 km/h on the multi-body car spins out
-    (15.2° sideslip at 4.84 s) before its CG is 10 m off the lane (6.41 s)."""
-    with pytest.raises(RunFailed, match=r"the car spins: sideslip \+15\.\d° at t=4\.8"):
+    """The cubic law on the ISO 3888-1 course at 80 km/h on the multi-body car (PAC2002
+    tires) spins out (-15.2° sideslip at 5.91 s; with the simple Magic Formula +15.2° at
+    4.84 s) with its CG 1.0 m from the course's centre line."""
+    with pytest.raises(RunFailed, match=r"the car spins: sideslip -15\.\d° at t=5\.9"):
         lkbench.run("iso3888_1", controller="cubic", plant="multibody")
 
 
@@ -427,7 +440,7 @@ def test_physical_bounds_of_the_perturbation(cli, tmp_path, override, key):
 
 def test_tire_data_the_single_track_plant_cannot_integrate_in_time_is_one_line(cli, tmp_path):
     """A cornering stiffness of 5e13 N/rad: RK4 would need 3.5e-10 s steps."""
-    vehicle = vehicle_file(tmp_path, cornering_stiffness_front_n_rad=5.2e13)
+    vehicle = vehicle_file(tmp_path, lky_front=5.2e13 / 52000 * 0.5819714)
     out = tmp_path / "out"
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
                              "--set", f'vehicle_file="{vehicle}"', "--out", str(out)),

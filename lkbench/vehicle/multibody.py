@@ -2,9 +2,10 @@
 
 Per ``step(delta, dt)`` (control rate): the road-wheel angle command is mapped to rack
 travel through the rack -> mean road-wheel angle table measured at build time, the
-speed controller sets the rear drive torques, and ``mj_step`` runs dt/timestep physics
-steps natively (the tires run inside MuJoCo, see ``tire.py``). No Python runs per
-physics step.
+speed controller sets the rear drive torques or the four brakes, and ``mj_step`` runs
+dt/timestep physics steps natively (the tires, their rolling resistance and the
+aerodynamic drag run inside MuJoCo, see ``tire.py`` and ``resistance.py``). No Python
+runs per physics step.
 
 Reported CG: the chassis-fixed point at the vehicle's total CG in the design position.
 Frames: ISO 8855; the "vehicle axes" of ``VehicleState`` are the horizontal axes turned
@@ -45,9 +46,14 @@ EQUALITY_ROWS = {
 }
 """Constraint rows of each equality type (equality rows come first in mjData.efc_*)."""
 DRIVEN = ("drive_rl", "drive_rr")
+BRAKES = tuple(f"brake_{wheel[-2:]}" for wheel in WHEELS)
+MIN_BRAKE_SPIN_RAD_S = 1.0
+"""The brake actuators give ctrl * spin rate: ctrl is the brake torque over the spin rate
+at the control instant, not below this [rad/s] (0.3 m/s: the plant runs at >= 5 m/s)."""
 SETTLE_BLOCK_S = 0.002
 """Settling checks the kinetic energy every block [s] (kinetic damping)."""
 TIRE_LAWS = {
+    "pac2002": tire.TireLaw.PAC2002,
     "magic_formula": tire.TireLaw.MAGIC,
     "fiala": tire.TireLaw.FIALA,
     "linear": tire.TireLaw.LINEAR,
@@ -88,7 +94,10 @@ class MultibodyOptions(StrictModel):
     timestep_s: float = Field(default=0.001, ge=MIN_TIMESTEP_S)
     """Physics step [s]; at most half the stiffest constraint time constant (``solref``) of
     the MJCF, and ``RELAXATION_TIMESTEP_S`` with tire relaxation (checked when built)."""
-    tire_law: Literal["magic_formula", "fiala", "linear"] = "magic_formula"
+    tire_law: Literal["pac2002", "magic_formula", "fiala", "linear"] = "pac2002"
+    """``pac2002`` (default): the vehicle's ``.tir`` Magic Formula (load-dependent, combined
+    slip, aligning moment on the steering); the others are simple laws with the ``.tir``'s
+    values at the static loads, the single-track model's tires (docs/model.md)."""
     speed_bandwidth_rad_s: float = Field(default=2.0, gt=0.0, le=20.0)
     """Closed-loop bandwidth of the speed controller (critically damped PI) [rad/s]; a car's
     speed loop needs no more than 20 rad/s (and the PI at most 0.5/dt, checked per step)."""
@@ -113,8 +122,8 @@ class MultibodyOptions(StrictModel):
     max_rack_travel_m: float = Field(default=0.04, gt=0.0)
     """Rack end stop [m] either way: a command beyond the angle it gives is held there."""
     coast_from_s: float | None = Field(default=None, ge=0.0)
-    """From this time [s] on the drive torques are zero (the car coasts, as with the
-    throttle released); None: the speed is held throughout."""
+    """From this time [s] on neither the drive nor the brakes act (the car coasts, as with
+    the throttle released, slowed by its road load); None: the speed is held throughout."""
 
 
 @dataclass(frozen=True)
@@ -180,17 +189,24 @@ def _loop_gap(data: mujoco.MjData, rows: _LoopRows) -> float:
     return math.sqrt(float(np.add.reduceat(squares, rows.starts).max()))
 
 
+def _equality_rows(model: mujoco.MjModel) -> list[tuple[int, int]]:
+    """(first row, rows) in mjData.efc_* of every equality, in equality order."""
+    rows, start = [], 0
+    for eq in range(model.neq):
+        size = EQUALITY_ROWS[mujoco.mjtEq(model.eq_type[eq])]
+        rows.append((start, size))
+        start += size
+    return rows
+
+
 def _loop_rows(model: mujoco.MjModel, drive: int) -> _LoopRows:
     """The loop rows of every equality except ``drive`` (equality rows come first)."""
     index: list[int] = []
     starts: list[int] = []
-    first = 0
-    for eq in range(model.neq):
-        size = EQUALITY_ROWS[mujoco.mjtEq(model.eq_type[eq])]
+    for eq, (first, size) in enumerate(_equality_rows(model)):
         if eq != drive:
             starts.append(len(index))
             index += range(first, first + size)
-        first += size
     return _LoopRows(np.array(index), np.array(starts))
 
 
@@ -251,7 +267,7 @@ def limits(vehicle: VehicleFile, options: MultibodyOptions) -> validity.Limits:
     """The stops and limits the plant checks its states against."""
     suspension = vehicle.spec.suspension
     return validity.Limits(suspension.bump_travel_m, suspension.rebound_travel_m,
-                           math.radians(options.max_sideslip_deg))
+                           suspension.stop_crush_m, math.radians(options.max_sideslip_deg))
 
 
 def _wheel_ids(model: mujoco.MjModel) -> list[int]:
@@ -315,9 +331,13 @@ class MultibodyPlant:
         tire.install()
         self.options = options
         self.limits = limits(vehicle_file, options)
-        powertrain = vehicle_file.spec.powertrain
+        powertrain, brake = vehicle_file.spec.powertrain, vehicle_file.spec.brake
         self._max_torque = powertrain.max_drive_torque_n_m
         self._max_power = powertrain.max_drive_power_w
+        self._max_brake = brake.max_brake_torque_n_m
+        front, rear = 0.5 * brake.front_share, 0.5 * (1.0 - brake.front_share)
+        self._brake_split = np.array([front, front, rear, rear])
+        self._resistance = vehicle_file.spec.resistance
         self.model = copy.deepcopy(build.model)
         self.data = mujoco.MjData(self.model)
         self._build = build
@@ -328,15 +348,21 @@ class MultibodyPlant:
         self._knuckle_ids = _knuckles(m)
         self._cg_local = tuple(build.cg_local.tolist())
         self._rack_eq = m.equality("rack_drive").id
+        self._rack_row = _equality_rows(m)[self._rack_eq][0]
+        self._rack_per_angle = np.gradient(build.rack_travel, build.mean_angle)
+        self._steering_ratio = vehicle_file.spec.steering.ratio
         self._free_adr = [m.jnt_qposadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._free_dof = [m.jnt_dofadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._spin_dof = [m.jnt_dofadr[m.joint(f"{w}_spin").id] for w in WHEELS]
         self._drive = [m.actuator(a).id for a in DRIVEN]
+        self._brakes = [m.actuator(a).id for a in BRAKES]
         self._wheel_ids = _wheel_ids(m)
         self._loop_rows = _loop_rows(m, self._rack_eq)
         lumped = lumped_inertia(m)
         self._radius_r = lumped.wheel_centre_height
         total_mass = lumped.mass
+        self._weight = total_mass * float(np.linalg.norm(m.opt.gravity))
+        self._bearing_damping = float(m.dof_damping[self._spin_dof].sum())
         bandwidth = options.speed_bandwidth_rad_s
         # F = (kp + ki/s) e on m dv/dt = F: critically damped at the bandwidth
         self._kp = 2.0 * total_mass * bandwidth
@@ -344,6 +370,7 @@ class MultibodyPlant:
         self._speed_ref = 0.0
         self._speed_integral = 0.0
         self._drive_torque = 0.0
+        self._brake_torque = 0.0
         self._at_lock = False
         self._state: VehicleState | None = None
         self._ay = LateralAcceleration()
@@ -384,8 +411,9 @@ class MultibodyPlant:
         self._at_lock = False
         d.ctrl[:] = 0.0
         self._speed_ref = speed
-        self._speed_integral = 0.0
-        self._drive_torque = 0.0
+        # the car rolls at a steady speed: the PI starts holding the road load
+        self._speed_integral = self._road_load(speed) / self._ki
+        self._drive_torque = self._brake_torque = 0.0
         mujoco.mj_forward(m, d)
         self._state = self._read_state(None, 0.0)
         return self._state
@@ -405,11 +433,13 @@ class MultibodyPlant:
         self._at_lock = lock != delta
         m.eq_data[self._rack_eq, 0] = np.interp(lock, build.mean_angle, build.rack_travel)
         coast_from = self.options.coast_from_s
-        if coast_from is not None and d.time >= coast_from - 1e-9:
-            self._drive_torque = 0.0
-        else:
-            self._drive_torque = self._speed_control(dt)
+        torque = 0.0
+        if coast_from is None or d.time < coast_from - 1e-9:
+            torque = self._speed_control(dt)
+        self._drive_torque, self._brake_torque = max(torque, 0.0), max(-torque, 0.0)
         d.ctrl[self._drive] = 0.5 * self._drive_torque
+        spin = np.maximum(np.abs(d.qvel[self._spin_dof]), MIN_BRAKE_SPIN_RAD_S)
+        d.ctrl[self._brakes] = self._brake_torque * self._brake_split / spin
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         self._check(start)
@@ -425,10 +455,19 @@ class MultibodyPlant:
                              [extra[k] for k in TRAVEL_KEYS], state.vy, state.vx, WHEELS,
                              self.limits, f"at t={state.time:.3f} s")
 
-    def _speed_control(self, dt: float) -> float:
-        """Drive torque [N m] at the rear wheels (both) of the speed PI for the next ``dt``.
+    def _road_load(self, speed: float) -> float:
+        """Force [N] that holds the car at ``speed`` [m/s] straight ahead: rolling
+        resistance f_r m g, drag k v^2 and the wheel bearings' damping (spin joints)."""
+        resistance = self._resistance
+        return (resistance.rolling_resistance_coefficient * self._weight
+                + resistance.drag_constant * speed**2
+                + self._bearing_damping * speed / self._radius_r**2)
 
-        Limited by the vehicle file's torque (driving and braking) and driving power; the
+    def _speed_control(self, dt: float) -> float:
+        """Wheel torque [N m] of the speed PI for the next ``dt``: > 0 drives the rear
+        wheels (both), < 0 brakes all four (``[brake]`` split).
+
+        Limited by the vehicle file's drive torque and power and its brake torque; the
         integral does not wind up while the torque is held at a limit.
         """
         assert self._state is not None
@@ -442,12 +481,40 @@ class MultibodyPlant:
         integral = self._speed_integral + error * dt
         torque = (self._kp * error + self._ki * integral) * self._radius_r
         highest = min(self._max_torque, self._max_power * self._radius_r / max(vx, 1e-3))
-        held = min(max(torque, -self._max_torque), highest)
+        held = min(max(torque, -self._max_brake), highest)
         if held == torque:
             self._speed_integral = integral
         return held
 
+    @property
+    def speed_reference(self) -> float:
+        """Speed [m/s] the speed controller holds: the reset speed, or what is set here
+        between steps (lower: the controller brakes)."""
+        return self._speed_ref
+
+    @speed_reference.setter
+    def speed_reference(self, speed: float) -> None:
+        self._speed_ref = speed
+
     # ------------------------------------------------------------------ signals
+    def _steering_load(self, angles: Sequence[float]) -> dict[str, float]:
+        """The rack force and the steering-wheel torque (docs/model.md, "Steering load").
+
+        ``rack_force_n`` [N]: the force the steering drive applies to the rack along the
+        chassis y axis (left > 0), the rack drive equality's constraint force; it holds
+        the tie-rod forces of the aligning moments, rack damping and inertia.
+        ``steering_wheel_torque_n_m`` [N m]: the torque a driver applies at the wheel of
+        an unassisted, frictionless steering gear with the overall ratio i_s, by virtual
+        work F dx = T d(delta_H) with delta_H = i_s delta_mean: T = F (dx/d delta) / i_s,
+        dx/d delta the local slope of the steering table. Positive counter-clockwise
+        (towards a left turn, ISO 8855): a left steady turn needs T > 0.
+        """
+        force = float(self.data.efc_force[self._rack_row])
+        mean = 0.5 * (angles[0] + angles[1])
+        slope = float(np.interp(mean, self._build.mean_angle, self._rack_per_angle))
+        return {"rack_force_n": force,
+                "steering_wheel_torque_n_m": force * slope / self._steering_ratio}
+
     @property
     def qpos(self) -> np.ndarray:
         """A copy of the generalized positions (MuJoCo ``qpos``: free joints as world
@@ -498,7 +565,9 @@ class MultibodyPlant:
         extra.update(zip(TRAVEL_KEYS, (h - z for h, z in zip(
             heights, self._build.design_heights, strict=True)), strict=True))
         extra["drive_torque_n_m"] = self._drive_torque
+        extra["brake_torque_n_m"] = self._brake_torque
         extra["steer_at_lock"] = float(self._at_lock)
+        extra.update(self._steering_load(angles))
         return VehicleState(
             time=d.time,
             x=origin[0] + cg[0],
@@ -532,10 +601,9 @@ def _options(context: PlantContext) -> MultibodyOptions:
                           f"stiffest constraint time constant (solref) of "
                           f"{vehicle.mjcf_path.name}: beyond it MuJoCo softens the "
                           f"constraints and the car does not hold together (got {step:g})")
-    sigma = vehicle.spec.tire.relaxation_length_m
-    if sigma > 0.0 and step > RELAXATION_TIMESTEP_S:
+    if vehicle.spec.tire.relaxation and step > RELAXATION_TIMESTEP_S:
         raise ConfigError(context.source, key, f"must be at most {RELAXATION_TIMESTEP_S:g} s "
-                          f"with tire relaxation (relaxation_length_m = {sigma:g} in "
+                          f"with tire relaxation (tire.relaxation = true in "
                           f"{vehicle.path.name}): at larger steps a wheel vibration grows "
                           f"(got {step:g})")
     return options

@@ -1,8 +1,8 @@
 """Schema and loading of the vehicle parameter file (``vehicle_mjcf/vehicle.toml``).
 
-The file holds what the MJCF does not: tire, steering and bushing data, and the name of
-the MJCF file (relative to the parameter file) that holds topology, hardpoints, masses
-and inertias.
+The file holds what the MJCF does not: tire, steering and bushing data, the name of the
+MJCF file (relative to the parameter file) that holds topology, hardpoints, masses and
+inertias, and the name of the tire property file (``.tir``, ``lkbench.vehicle.tir``).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pydantic import Field
 from lkbench.data import default_vehicle_file, vehicle_dir
 from lkbench.errors import ConfigError
 from lkbench.validation import StrictModel, read_bytes, read_toml, validate
+from lkbench.vehicle.tir import TirFile, read_tir
 
 VEHICLE_DIR = vehicle_dir()
 """Folder of the vehicle files shipped with lkbench."""
@@ -31,16 +32,18 @@ def resolve_vehicle_file(value: str | None, base_dir: Path) -> Path:
 
 
 class TireSchema(StrictModel):
-    cornering_stiffness_front_n_rad: float = Field(gt=0)
-    cornering_stiffness_rear_n_rad: float = Field(gt=0)
-    longitudinal_stiffness_n: float = Field(gt=0)
-    friction_coefficient: float = Field(gt=0)
-    unloaded_radius_m: float = Field(gt=0)
-    radial_stiffness_n_m: float = Field(gt=0)
-    radial_damping_n_s_m: float = Field(ge=0)
-    relaxation_length_m: float = Field(ge=0)
-    magic_formula_shape: float = Field(gt=1, lt=2)
-    magic_formula_curvature: float = Field(le=1)
+    """The tires: a PAC2002 property file and what the vehicle does with it."""
+
+    tir: str = Field(min_length=1)
+    """The ``.tir`` file (relative to the vehicle file), the same tire on every wheel."""
+    lky_front: float = Field(gt=0)
+    """Factor on the file's LKY at the front axle: the steering compliance (docs/vehicle.md)."""
+    lky_rear: float = Field(gt=0)
+    """Factor on the file's LKY at the rear axle."""
+    friction_scale: float = Field(default=1.0, gt=0)
+    """Factor on LMUX and LMUY: the road's friction relative to the tire test's."""
+    relaxation: bool = False
+    """Lag the lateral slip by the file's relaxation length sigma_alpha (PTY1, PTY2)."""
 
 
 class SteeringSchema(StrictModel):
@@ -51,18 +54,54 @@ class PowertrainSchema(StrictModel):
     """Limits of the rear-axle drive that holds the speed (both driven wheels together)."""
 
     max_drive_torque_n_m: float = Field(gt=0)
-    """Largest torque at the driven wheels [N m], driving or braking."""
+    """Largest driving torque at the driven wheels [N m]."""
     max_drive_power_w: float = Field(gt=0)
     """Largest driving power at the wheels [W]."""
 
 
+class BrakeSchema(StrictModel):
+    """Friction brakes on all four wheels."""
+
+    max_brake_torque_n_m: float = Field(gt=0)
+    """Largest brake torque of all four wheels together [N m]."""
+    front_share: float = Field(ge=0, le=1)
+    """Fraction of the brake torque on the front axle (split equally left/right)."""
+
+
+class ResistanceSchema(StrictModel):
+    """Rolling resistance of the tires and aerodynamic drag of the body."""
+
+    rolling_resistance_coefficient: float = Field(ge=0, lt=0.1)
+    """f_r: rolling-resistance force / vertical load, per tire [-]."""
+    drag_coefficient: float = Field(ge=0, lt=2)
+    """C_d, referred to ``frontal_area_m2`` [-]."""
+    frontal_area_m2: float = Field(ge=0)
+    """A [m^2]."""
+    air_density_kg_m3: float = Field(gt=0, lt=2)
+    """rho [kg/m^3]."""
+    centre_of_pressure_m: tuple[float, float, float] | None = None
+    """Where the drag acts, (x, y, z) [m] in the chassis frame of the design position
+    (origin on the road under the front-axle centre); None: the design CG."""
+
+    @property
+    def drag_constant(self) -> float:
+        """rho C_d A / 2 [kg/m]: the drag is this times the squared airspeed."""
+        return 0.5 * self.air_density_kg_m3 * self.drag_coefficient * self.frontal_area_m2
+
+
 class SuspensionSchema(StrictModel):
-    """Wheel travel from the design position to the stops, along the chassis z axis."""
+    """Wheel travel from the design position to the stops, along the chassis z axis, and
+    the stops (linear springs at the wheel beyond that travel)."""
 
     bump_travel_m: float = Field(gt=0)
     """Up (compression) to the bump stop [m]."""
     rebound_travel_m: float = Field(gt=0)
-    """Down (extension) to full droop [m]."""
+    """Down (extension) to the rebound stop [m]."""
+    stop_stiffness_n_m: float = Field(gt=0)
+    """Rate of each stop at the wheel centre [N/m]."""
+    stop_crush_m: float = Field(gt=0)
+    """How far a stop compresses before it is solid [m]: a wheel beyond its travel plus
+    this fails the run (the model has nothing for a solid stop)."""
 
 
 class BushingSchema(StrictModel):
@@ -116,12 +155,14 @@ class VehicleFileSchema(StrictModel):
     tire: TireSchema
     steering: SteeringSchema
     powertrain: PowertrainSchema
+    brake: BrakeSchema
+    resistance: ResistanceSchema
     suspension: SuspensionSchema
     bushing: BushingSchema
 
 
 class VehicleFile:
-    """A validated vehicle parameter file and the MJCF it names."""
+    """A validated vehicle parameter file, the MJCF and the tire file it names."""
 
     def __init__(self, path: Path = DEFAULT_VEHICLE_FILE) -> None:
         self.path = path
@@ -131,3 +172,5 @@ class VehicleFile:
             # MuJoCo's parser skips a DTD: its entities would stay unexpanded text
             raise ConfigError(str(path), "mjcf", f"{self.mjcf_path}: has a <!DOCTYPE> (XML "
                               "entities are not accepted)")
+        self.tir_path = path.parent / self.spec.tire.tir
+        self.tir: TirFile = read_tir(self.tir_path, str(path), "tire.tir")
