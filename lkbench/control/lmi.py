@@ -17,19 +17,20 @@ built for γ = γ_opt (1 + backoff) with the Scherer–Gahinet–Chilali change 
 affine in X, Y and the transformed controller matrices Â, B̂, Ĉ, D̂. Among the
 controllers at that level it picks a strictly proper one (D_K = 0) whose closed-loop
 poles lie within the Nyquist disk |s| <= π/T of the sample time T (Chilali & Gahinet
-1996), with least w trace(X + Y) + ‖B̂‖ + ‖Ĉ‖ under bounds on ‖Â‖, ‖B̂‖, ‖Ĉ‖ and a
-margin on [[Y, I], [I, X]]. Every controller is verified before it is returned:
-controller stable (unless allowed otherwise), closed loop stable, its H∞ norm computed
-independently by python-control (SLICOT AB13DD) at most γ (1 + tolerance), and the
-sampled-data loop (plant ZOH, controller Tustin at T) stable. Otherwise
-``SynthesisError`` names the failed check.
+1996), with least w trace(X + Y) + ‖B̂‖ + ‖Ĉ‖ − κ t under bounds on ‖Â‖, ‖B̂‖, ‖Ĉ‖ and
+the margin [[Y, I], [I, X]] >= t I, t <= t_max (a well-conditioned I − XY). Every
+controller is verified before it is returned: controller stable (unless allowed
+otherwise), closed loop stable, its H∞ norm computed independently by python-control
+(SLICOT AB13DD) at most γ (1 + tolerance), and the sampled-data loop (plant ZOH,
+controller Tustin at T) stable. Otherwise ``SynthesisError`` names the failed check.
 
 Numerics: states are rescaled by a diagonal similarity (matrix balancing) and the
 performance outputs z by factors c = 1, 0.1, 0.01, ...; the γ-minimisation is solved
 at each and the least γ is γ_opt (a solve at a bad scale fails or stalls high), checked
-against a frequency-wise lower bound. The controller is built for each candidate
-(objective weight w, scale) in turn until one passes verification. See
-``docs/control.md``.
+against a frequency-wise lower bound. The controller is built at the output scales
+c = level / γ_opt for fixed levels (a choice continuous in the plant, not the ladder's
+ranking, which flips with round-off), for each candidate (objective weight w, level) in
+turn until one passes verification. See ``docs/control.md``.
 """
 
 from __future__ import annotations
@@ -61,10 +62,16 @@ class SynthesisOptions:
 
     ``backoff`` [-]: the controller is built at γ = γ_opt (1 + backoff).
     ``solver``: cvxpy solver name. ``scale_decades``: number of output scales tried
-    (1, 0.1, ...). ``reconstruction_attempts``: how many of the best scales the
-    controller construction may try. ``margin`` [-]: strictness of the LMIs, relative
-    to the scaled γ.
-    ``coupling_margin`` [-]: least eigenvalue of [[Y, I], [I, X]] in the scaled problem.
+    (1, 0.1, ...) for γ_opt. ``reconstruction_levels`` [-]: the scaled levels c γ_opt at
+    which the controller construction is tried, in order (output scale c = level / γ_opt).
+    ``margin`` [-]: strictness of the LMIs, relative to the scaled γ.
+    ``coupling_margin`` [-]: the margin t of [[Y, I], [I, X]] >= t I (scaled problem) that
+    the construction aims for: t is maximised up to this value with weight
+    ``margin_weight`` [-] in the objective, and must be at least
+    ``least_coupling_margin`` [-]. A margin keeps I − XY, which the controller is
+    recovered through, well conditioned (see ``_controller_matrices``).
+    ``reconstruction_accuracy`` [-]: Clarabel's gap and feasibility tolerances in the
+    construction (its default 1e-8 leaves the controller's low-frequency gain to ~2 %).
     ``gain_bound`` [-]: bound on the spectral norms of the transformed controller
     matrices Â, B̂, Ĉ (, D̂) in the scaled problem.
     ``strictly_proper``: try D_K = 0 first (a proper controller only if that fails).
@@ -83,9 +90,11 @@ class SynthesisOptions:
     backoff: float = 0.05
     solver: str = "CLARABEL"
     scale_decades: int = 9
-    reconstruction_attempts: int = 4
+    reconstruction_levels: tuple[float, ...] = (1e3, 1e4, 1e2, 10.0, 1.0, 0.1, 0.01)
     margin: float = 1e-9
-    coupling_margin: float = 1e-3
+    coupling_margin: float = 0.03
+    least_coupling_margin: float = 1e-3
+    margin_weight: float = 1e3
     gain_bound: float = 1e3
     strictly_proper: bool = True
     nyquist_disk: bool = True
@@ -93,6 +102,7 @@ class SynthesisOptions:
     allow_unstable_controller: bool = False
     minimal_tolerance: float = 1e-4
     tolerance: float = 1e-3
+    reconstruction_accuracy: float = 1e-10
 
 
 @dataclass(frozen=True)
@@ -184,9 +194,8 @@ def synthesize(
     """Minimise γ over Eqs. (12)-(14), build a controller at γ_opt (1 + backoff), verify it.
 
     Candidates, in order: strictly proper first (``options.strictly_proper``), then each
-    reconstruction objective (``options.trace_weights``), then each output scale: first
-    c = 1/γ_opt (scaled γ ~ 1, where the reconstruction is best conditioned), then the
-    ladder's scales in order of increasing γ. The first controller that passes every
+    reconstruction objective (``options.trace_weights``), then each output scale
+    c = level / γ_opt of ``options.reconstruction_levels``. The first controller that passes every
     check (``_verify``; with ``sample_time`` [s] also the Nyquist disk and the
     sampled-data loop) is returned, else the failure that got furthest.
     """
@@ -201,12 +210,12 @@ def synthesize(
     gamma = gamma_opt * (1.0 + opts.backoff)
     failures: list[SynthesisError] = []
     radius = np.pi / sample_time if sample_time and opts.nyquist_disk else None
-    scales = [1.0 / gamma_opt] + [solve.scale for solve in ladder]
+    scales = [level / gamma_opt for level in opts.reconstruction_levels]
     candidates = [
         (strictly_proper, weight, scale)
         for strictly_proper in (True, False)[0 if opts.strictly_proper else 1 :]
         for weight in opts.trace_weights
-        for scale in scales[: opts.reconstruction_attempts]
+        for scale in scales
     ]
     for strictly_proper, weight, scale in candidates:
         status = {"gamma_opt": ladder[0].status}
@@ -468,9 +477,15 @@ def _controller_matrices(
     With ``radius`` every closed-loop pole also lies in the disk |s| <= radius
     (Chilali–Gahinet region LMI with the same Lyapunov matrix). Among the solutions
     (D̂ = 0 when ``strictly_proper``) it takes the one of least
-    ``trace_weight`` trace(X + Y) + ‖B̂‖ + ‖Ĉ‖ (+ ‖D̂‖), with ‖Â‖, ‖B̂‖, ‖Ĉ‖, ‖D̂‖ <=
-    gain_bound and [[Y, I], [I, X]] >= coupling_margin I (spectral norms), and inverts
-    the change of variables.
+    ``trace_weight`` trace(X + Y) + ‖B̂‖ + ‖Ĉ‖ (+ ‖D̂‖) − margin_weight t, with ‖Â‖, ‖B̂‖,
+    ‖Ĉ‖, ‖D̂‖ <= gain_bound (spectral norms), [[Y, I], [I, X]] >= t I and
+    least_coupling_margin <= t <= coupling_margin, and inverts the change of variables.
+
+    The margin matters: trace(X + Y) pulls X towards Y^-1, i.e. I − XY towards
+    singularity, and the inversion divides by its singular values. At t = 1e-3 they
+    spanned 8e3 ... 2e-3 for the proposed design, and at a fixed γ and output scale the
+    solver's round-off came out as changes of |K(jω)| by 6-16 % between designs whose
+    C_f differed by 7e-9 ... 1e-6 (relative).
     """
     n, nw, nu, nz, ny = part.sizes
     a, b1, b2, c1, c2 = part.a, part.b1, part.b2, part.c1, part.c2
@@ -492,13 +507,16 @@ def _controller_matrices(
         ]
     )  # fmt: skip
     identity = np.eye(n)
+    coupling_margin = cp.Variable()
     coupling = cp.bmat([[y_mat, identity], [identity, x_mat]])
     gains = [cp.sigma_max(b_hat), cp.sigma_max(c_hat)]
     if not strictly_proper:
         gains.append(cp.sigma_max(d_hat))
     constraints = [
         lmi + lmi.T << -opts.margin * gamma * np.eye(2 * n + nw + nz),
-        _sym(coupling) >> opts.coupling_margin * np.eye(2 * n),
+        _sym(coupling) >> coupling_margin * np.eye(2 * n),
+        coupling_margin >= opts.least_coupling_margin,
+        coupling_margin <= opts.coupling_margin,
         cp.sigma_max(a_hat) <= opts.gain_bound,
         *[gain <= opts.gain_bound for gain in gains],
     ]
@@ -507,8 +525,11 @@ def _controller_matrices(
         a_cl = cp.bmat([[a @ y_mat + b2 @ c_hat, a_d], [a_hat, x_mat @ a + b_hat @ c2]])
         disk = cp.bmat([[-radius * coupling, a_cl], [a_cl.T, -radius * coupling]])
         constraints.append(_sym(disk) << 0)
-    objective = cp.Minimize(trace_weight * cp.trace(x_mat + y_mat) + sum(gains))
-    solve_status = _solve(cp.Problem(objective, constraints), opts.solver)
+    objective = cp.Minimize(
+        trace_weight * cp.trace(x_mat + y_mat) + sum(gains) - opts.margin_weight * coupling_margin
+    )
+    accuracy = opts.reconstruction_accuracy if opts.solver == "CLARABEL" else None
+    solve_status = _solve(cp.Problem(objective, constraints), opts.solver, accuracy)
     status["controller"] = solve_status
     if x_mat.value is None or y_mat.value is None:
         raise SynthesisError(
@@ -609,13 +630,19 @@ def sampled_loop_radius(
     return float(np.max(np.abs(np.linalg.eigvals(loop.A))))
 
 
-def _solve(problem: cp.Problem, solver: str) -> str:
+def _solve(problem: cp.Problem, solver: str, accuracy: float | None = None) -> str:
     """Solve and return the status; "inaccurate" statuses are judged by the caller, so
-    cvxpy's warning about them would only clutter the one-line error output."""
+    cvxpy's warning about them would only clutter the one-line error output.
+
+    ``accuracy`` (Clarabel only): its gap and feasibility tolerances (default 1e-8).
+    """
+    settings = {}
+    if accuracy is not None:
+        settings = {"tol_gap_abs": accuracy, "tol_gap_rel": accuracy, "tol_feas": accuracy}
     try:
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-            problem.solve(solver=solver)
+            problem.solve(solver=solver, **settings)
     except cp.error.SolverError as exc:
         return f"solver error: {exc}"
     except ValueError as exc:

@@ -1,0 +1,102 @@
+"""The proposed H∞ design depends continuously on its inputs.
+
+Before the fix a relative change of 7e-9 in the front cornering stiffness C_f switched the
+reconstruction to another output scale (the γ-ladder's ranking had flipped with a
+solver status) and to another of the many controllers at that level: |K(jω)| moved by up
+to 170 % and the lane change's a_y max from 3.71 to 5.71 m/s² (docs/control.md). Here C_f,
+W_ye and the speed are perturbed by 7e-9 ... 1e-4 (relative); the controller's gain over
+a frequency grid and the lane change's metrics must move by at most a few times the
+perturbation plus the solver's accuracy floor (measured: 2e-4 ... 9e-4 on |K|, below
+3e-4 on the metrics).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import lkbench.sim.loop as loop
+from lkbench.control import hinf, weights
+from lkbench.scenario.config import load_scenario
+from lkbench.sim.loop import RunSetup
+from lkbench.sim.runner import run_one
+from lkbench.study.design import controller_gains
+
+OMEGAS = tuple(np.logspace(-2, 2, 9))
+"""Frequencies [rad/s] at which |K(jω)| is compared (largest singular value)."""
+METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2")
+GAIN_FLOOR = 3e-3
+"""Relative change of |K(jω)| that Clarabel's accuracy alone can cause (measured ≤ 9e-4)."""
+METRIC_FLOOR = 1e-3
+"""Relative change of a lane-change metric that the accuracy alone can cause (≤ 3e-4)."""
+LIPSCHITZ = 10.0
+"""Allowed amplification of the relative perturbation."""
+
+
+@pytest.fixture(autouse=True)
+def fresh_designs():
+    """The design caches are keyed by DesignSpec, which does not hold the weights."""
+    hinf.design.cache_clear()
+    hinf._discrete.cache_clear()
+    yield
+    hinf.design.cache_clear()
+    hinf._discrete.cache_clear()
+
+
+def perturb(monkeypatch: pytest.MonkeyPatch, parameter: str, rel: float) -> list[str]:
+    """Perturb one design input by ``rel``; return scenario overrides (speed)."""
+    if parameter == "C_f":
+        nominal = loop.load_vehicle_params
+
+        def vehicle(path=None):
+            params = nominal(path)
+            stiffness = params.cornering_stiffness_front * (1.0 + rel)
+            return dataclasses.replace(params, cornering_stiffness_front=stiffness)
+
+        monkeypatch.setattr(loop, "load_vehicle_params", vehicle)
+    elif parameter == "W_ye":
+        nominal_weight = weights.paper_offset_weight
+        monkeypatch.setattr(weights, "paper_offset_weight", lambda: (1.0 + rel) * nominal_weight())
+    elif parameter == "speed":
+        speed = load_scenario("lane_change").spec.speed_m_s
+        return [f"speed_m_s={speed * (1.0 + rel)!r}"]
+    return []
+
+
+def gains(overrides: list[str]) -> np.ndarray:
+    scenario = load_scenario("lane_change", overrides)
+    spec = hinf.design_spec(hinf.PROPOSED, loop.controller_context(scenario, hinf.PROPOSED))
+    return np.array(controller_gains(hinf.design(spec).controller, OMEGAS))
+
+
+def metrics(overrides: list[str]) -> np.ndarray:
+    result = run_one(load_scenario("lane_change", overrides),
+                     RunSetup("single_track", hinf.PROPOSED, 0))
+    return np.array([float(result.metrics[name]) for name in METRICS])
+
+
+@pytest.fixture(scope="module")
+def nominal_gains() -> np.ndarray:
+    hinf.design.cache_clear()
+    return gains([])
+
+
+@pytest.mark.parametrize("rel", [1e-8, 1e-6, 1e-4])
+@pytest.mark.parametrize("parameter", ["C_f", "W_ye", "speed"])
+def test_controller_gain_is_continuous_in_the_design_inputs(
+    monkeypatch, nominal_gains, parameter, rel
+):
+    moved = gains(perturb(monkeypatch, parameter, rel))
+    change = np.abs(moved / nominal_gains - 1.0)
+    assert np.max(change) <= LIPSCHITZ * rel + GAIN_FLOOR, dict(zip(OMEGAS, change, strict=True))
+
+
+@pytest.mark.parametrize("rel", [7e-9, 1e-6, 1e-4])
+def test_lane_change_metrics_are_continuous_in_the_front_cornering_stiffness(monkeypatch, rel):
+    """The reported case: C_f = 52000 (1 + 7e-9) moved a_y max by 50 % (single-track)."""
+    nominal = metrics([])
+    moved = metrics(perturb(monkeypatch, "C_f", rel))
+    change = np.abs(moved / nominal - 1.0)
+    assert np.max(change) <= LIPSCHITZ * rel + METRIC_FLOOR, dict(zip(METRICS, change, strict=True))
