@@ -100,3 +100,17 @@ def test_lane_change_metrics_are_continuous_in_the_front_cornering_stiffness(mon
     moved = metrics(perturb(monkeypatch, "C_f", rel))
     change = np.abs(moved / nominal - 1.0)
     assert np.max(change) <= LIPSCHITZ * rel + METRIC_FLOOR, dict(zip(METRICS, change, strict=True))
+
+
+def test_controller_gain_is_continuous_across_a_power_of_two_balancing_step(monkeypatch):
+    """LAPACK's balancing factor of the W_ye weight state jumps from 1 to 8 between
+    W_ye x 1.04 and x 1.045; the construction's coordinates must not (a_y max jumped 5 %)."""
+    nominal_weight = weights.paper_offset_weight
+    responses = []
+    for factor in (1.04, 1.045):
+        monkeypatch.setattr(weights, "paper_offset_weight", lambda f=factor: f * nominal_weight())
+        hinf.design.cache_clear()
+        responses.append(gains([]))
+    change = np.abs(responses[1] / responses[0] - 1.0)
+    bound = LIPSCHITZ * 0.005 / 1.04 + GAIN_FLOOR
+    assert np.max(change) <= bound, dict(zip(OMEGAS, change, strict=True))

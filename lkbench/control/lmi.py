@@ -202,9 +202,9 @@ def synthesize(
     opts = options or SynthesisOptions()
     part = _partition(plant)
     _check_stabilisable(part)
-    balanced = _balance(part)
+    balanced = _balance(part, continuous=True)
     start = time.perf_counter()
-    ladder = _gamma_ladder(balanced, opts)
+    ladder = _gamma_ladder(_balance(part), opts)
     gamma_opt = _gamma_opt(ladder, gamma_lower_bound(plant))
     timings = {"gamma_opt": time.perf_counter() - start}
     gamma = gamma_opt * (1.0 + opts.backoff)
@@ -308,8 +308,22 @@ def _check_stabilisable(part: _Partition) -> None:
             raise SynthesisError("undetectable", f"mode at s = {lam:.4g} is not observable from y")
 
 
-def _balance(part: _Partition) -> _Partition:
-    """Diagonal state similarity x = T x_b that balances the rows/columns of [[A, B], [C, 0]]."""
+BALANCE_SWEEPS = 100
+"""Sweeps of the Osborne iteration in ``_balance`` (the lane plants converge within 40)."""
+
+
+def _balance(part: _Partition, continuous: bool = False) -> _Partition:
+    """Diagonal state similarity x = T x_b that balances the rows/columns of [[A, B], [C, 0]].
+
+    ``continuous`` False: LAPACK's balancing (``scipy.linalg.matrix_balance``), whose
+    factors are powers of 2. γ is invariant to T, and the γ-ladder is solved in these
+    coordinates (with the real factors below Clarabel stalled 12 % high on the heading
+    plant). ``continuous`` True: Osborne's iteration with real factors (2-norms of the
+    off-diagonal parts), a continuous function of the plant. The controller
+    construction's objective is posed in the balanced coordinates, so it needs these: with
+    the powers of 2 a factor jumped from 1 to 8 when W_ye grew by 4.5 % and the lane
+    change's a_y max jumped by 5 %.
+    """
     n = part.a.shape[0]
     b_all = np.hstack([part.b1, part.b2])
     c_all = np.vstack([part.c1, part.c2])
@@ -317,8 +331,8 @@ def _balance(part: _Partition) -> _Partition:
     square[:n, :n] = np.abs(part.a)
     square[:n, n] = np.abs(b_all).max(axis=1)
     square[n, :n] = np.abs(c_all).max(axis=0)
-    _, (scaling, _) = sla.matrix_balance(square, permute=False, separate=True)
-    t = scaling[:n] / scaling[n]
+    d = _osborne(square) if continuous else _lapack_balancing(square)
+    t = d[:n] / d[n]
     return replace(
         part,
         a=part.a * t[None, :] / t[:, None],
@@ -327,6 +341,25 @@ def _balance(part: _Partition) -> _Partition:
         c1=part.c1 * t[None, :],
         c2=part.c2 * t[None, :],
     )
+
+
+def _lapack_balancing(square: np.ndarray) -> np.ndarray:
+    _, (scaling, _) = sla.matrix_balance(square, permute=False, separate=True)
+    return np.asarray(scaling, dtype=float)
+
+
+def _osborne(square: np.ndarray) -> np.ndarray:
+    """d such that diag(d)^-1 M diag(d) has equal off-diagonal row and column 2-norms."""
+    off = square.copy()
+    np.fill_diagonal(off, 0.0)
+    d = np.ones(off.shape[0])
+    for _ in range(BALANCE_SWEEPS):
+        for i in range(off.shape[0]):
+            row = np.linalg.norm(off[i] * d)
+            column = np.linalg.norm(off[:, i] / d)
+            if row > 0.0 and column > 0.0:
+                d[i] = np.sqrt(row / column)
+    return d
 
 
 def _scale_outputs(part: _Partition, scale: float) -> _Partition:
