@@ -6,8 +6,8 @@ solver status) and to another of the many controllers at that level: |K(jω)| mo
 to 170 % and the lane change's a_y max from 3.71 to 5.71 m/s² (docs/control.md). Here C_f,
 W_ye and the speed are perturbed by 7e-9 ... 1e-4 (relative); the controller's gain over
 a frequency grid and the lane change's metrics must move by at most a few times the
-perturbation plus the solver's accuracy floor (measured: 2e-4 ... 9e-4 on |K|, below
-3e-4 on the metrics).
+perturbation plus the solvers' accuracy floor (measured: at most 2.3e-4 on |K| for
+1e-8 ... 1e-6 and 5.4e-4 for 1e-4, at most 2.3e-5 on the metrics).
 """
 
 from __future__ import annotations
@@ -27,10 +27,10 @@ from lkbench.study.design import controller_gains
 OMEGAS = tuple(np.logspace(-2, 2, 9))
 """Frequencies [rad/s] at which |K(jω)| is compared (largest singular value)."""
 METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2")
-GAIN_FLOOR = 3e-3
-"""Relative change of |K(jω)| that Clarabel's accuracy alone can cause (measured ≤ 9e-4)."""
-METRIC_FLOOR = 1e-3
-"""Relative change of a lane-change metric that the accuracy alone can cause (≤ 3e-4)."""
+GAIN_FLOOR = 1e-3
+"""Relative change of |K(jω)| that solver accuracy alone can cause (measured ≤ 2.3e-4)."""
+METRIC_FLOOR = 2e-4
+"""Relative change of a lane-change metric that the accuracy alone can cause (≤ 2.3e-5)."""
 LIPSCHITZ = 10.0
 """Allowed amplification of the relative perturbation."""
 

@@ -24,7 +24,8 @@ otherwise), closed loop stable, its H∞ norm computed independently by python-c
 (SLICOT AB13DD) at most γ (1 + tolerance), and the sampled-data loop (plant ZOH,
 controller Tustin at T) stable. Otherwise ``SynthesisError`` names the failed check.
 
-Numerics: states are rescaled by a diagonal similarity (matrix balancing) and the
+Numerics: states are rescaled by a diagonal similarity (matrix balancing: LAPACK's
+powers of 2 for γ_opt, Osborne's real factors for the controller) and the
 performance outputs z by factors c = 1, 0.1, 0.01, ...; the γ-minimisation is solved
 at each and the least γ is γ_opt (a solve at a bad scale fails or stalls high), checked
 against a frequency-wise lower bound. The controller is built at the output scales
