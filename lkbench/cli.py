@@ -319,6 +319,10 @@ def reproduce_command(
     overrides: Annotated[
         list[str] | None, typer.Option("--set", help="override a key in every run")
     ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="run on a dask.distributed cluster at this address (tcp://HOST:PORT)"),
+    ] = None,
 ) -> None:
     """Regenerate the paper's Tables 1-4, the J-turn, the designs and the standard
     manoeuvres in OUT (default ./results) and the Markdown report."""
@@ -327,7 +331,7 @@ def reproduce_command(
     check_output_folder(cache, "--cache")
     check_output_file(report_file, "--report")
     start = time.perf_counter()
-    outcome = _reproduce_into(cache, out, workers, overrides)
+    outcome = _reproduce_into(cache, out, workers, overrides, scheduler=scheduler)
     wall = time.perf_counter() - start
     calibration_file = out / "tables" / "calibration.csv"
     write_results_doc(outcome.tables, report_file,
@@ -359,6 +363,10 @@ def check(
         Path | None,
         typer.Option("--golden", help="golden metrics file (default: the one lkbench ships)"),
     ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="run on a dask.distributed cluster at this address (tcp://HOST:PORT)"),
+    ] = None,
 ) -> None:
     """Regenerate every metric from scratch and compare with the golden metrics (exit 1 if
     moved)."""
@@ -370,7 +378,7 @@ def check(
     golden = {k: v for k, v in read_golden(golden_path).items() if k in selected}
     with tempfile.TemporaryDirectory(prefix="lkbench-check-") as scratch:
         outcome = _reproduce_into(Path(scratch) / "cache", Path(scratch) / "results", workers,
-                                  overrides, selected)
+                                  overrides, selected, scheduler)
     diffs = compare(tables_to_json(outcome.tables), golden)
     if diffs:
         for diff in diffs:
@@ -383,17 +391,20 @@ def check(
 
 def _reproduce_into(
     cache: Path, results: Path, workers: int | None, overrides: list[str] | None,
-    only: tuple[str, ...] = TABLES,
+    only: tuple[str, ...] = TABLES, scheduler: str | None = None,
 ) -> Reproduction:
     for sweep_ in load_paper_sweeps(overrides):
         for run_ in sweep_.runs:
             _check_names(run_.plant or default_plant(), run_.controller)
+    submitter = DaskSubmitter(scheduler) if scheduler else None
     progress = LazyProgress()
     try:
         return reproduce(cache, results, workers or os.cpu_count() or 1, overrides,
-                         progress.task("reproduce"), only)
+                         progress.task("reproduce"), only, submitter)
     finally:
         progress.close()
+        if submitter is not None:
+            submitter.close()
 
 
 @app.command("jturn")

@@ -1,19 +1,26 @@
 """``lkbench reproduce``: the paper's Tables 1-4 and Figs. 7-10 from the sweeps, the
 J-turn, the H∞ designs and the standard manoeuvres.
 
-The sweeps (``scenarios/sweeps/paper_*.toml``) run in one process pool, their records
-cached under ``cache_dir`` (so an interrupted reproduce resumes); tables, figures and the
-Markdown report are then written under ``results/`` and ``docs/results.md``.
+Every job (the runs of the sweeps ``scenarios/sweeps/paper_*.toml``, the manoeuvres, the
+J-turn, the designs, the figures) goes to one runner (``lkbench.study.workers``: a pool
+of warm worker processes, or a Dask cluster), costliest first, so that no core waits for
+a phase to end; a figure of the sweeps starts once the runs it draws have finished. The
+sweep records are cached under ``cache_dir`` (so an interrupted reproduce resumes);
+tables, figures and the Markdown report are written under ``results/`` and
+``docs/results.md``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
+from lkbench.errors import LkbenchError
 from lkbench.outputs import atomic_file, copy_file, output_path, write_text
 from lkbench.registry import default_plant, display_name
 from lkbench.results import versions
@@ -23,11 +30,13 @@ from lkbench.study.sweep import (
     ProgressCallback,
     aggregate_table,
     read_records,
+    run_job,
+    run_record,
     run_sweeps,
     sweep_folder,
 )
 from lkbench.study.sweep import timeseries_path as stored_timeseries
-from lkbench.study.sweep_spec import Sweep, load_sweep
+from lkbench.study.sweep_spec import Sweep, SweepRun, load_sweep
 from lkbench.study.tables import (
     MASS_KEY,
     PAPER_CONTROLLERS,
@@ -38,6 +47,7 @@ from lkbench.study.tables import (
     table4,
     table_tracking,
 )
+from lkbench.study.workers import Died, Job, Runner, local_runner
 
 PAPER_SWEEPS = ("paper_lane_change", "paper_circle", "paper_mass", "paper_cornering",
                 "paper_noise")
@@ -132,27 +142,34 @@ def _table4_markdown(table: pd.DataFrame) -> str:
     )
 
 
-def write_figures(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path) -> list[Path]:
-    """Figs. 7-10: every paper controller on the figure's case, one PNG per scenario."""
-    written = []
+def figure_jobs(sweeps: dict[str, Sweep], cache_dir: Path, folder: Path
+                ) -> list[tuple[Job, set[str]]]:
+    """Figs. 7-10, one job each (:func:`draw_figure`), with the run ids each one draws:
+    every paper controller on the figure's case, one PNG per scenario."""
+    jobs = []
     for stem, (sweep_name, point) in FIGURE_CASES.items():
         sweep = sweeps[sweep_name]
         runs = [r for r in sweep.runs if r.point == point and r.seed == sweep.spec.seeds[0]]
-        stored = {r.controller: stored_timeseries(cache_dir, r.run_id) for r in runs}
-        frames = {display_name(name): pd.read_parquet(path)
-                  for name, path in stored.items() if path.exists()}
-        missing = [display_name(name) for name, path in stored.items() if not path.exists()]
-        if not frames:
-            continue
-        scenario_name = runs[0].scenario_data["name"]
-        scenario = scenario_from_dict(runs[0].scenario_data, runs[0].source,
-                                      Path(runs[0].base_dir))
+        stored = [(r.controller, str(stored_timeseries(cache_dir, r.run_id))) for r in runs]
         case = ", ".join(f"{k}={v:g}" for k, v in point.items()) or "nominal"
-        path = output_path(folder, f"{stem}.png")
-        plot_runs(frames, scenario.build_road(), f"{scenario_name}: {case}", path,
-                  left_out=missing)
-        written.append(path)
-    return written
+        title = f"{runs[0].scenario_data['name']}: {case}"
+        path = str(output_path(folder, f"{stem}.png"))
+        jobs.append((Job(f"figure {stem}", draw_figure, (stored, runs[0], title, path),
+                         FIGURE_COST_S), {r.run_id for r in runs}))
+    return jobs
+
+
+def draw_figure(stored: list[tuple[str, str]], run: SweepRun, title: str, path: str) -> bool:
+    """Plot the stored time series (controller, parquet file) that exist on the road of
+    ``run``'s scenario; False (and no figure) if none does."""
+    frames = {display_name(name): pd.read_parquet(file)
+              for name, file in stored if Path(file).exists()}
+    missing = [display_name(name) for name, file in stored if not Path(file).exists()]
+    if not frames:
+        return False
+    scenario = scenario_from_dict(run.scenario_data, run.source, Path(run.base_dir))
+    plot_runs(frames, scenario.build_road(), title, Path(path), left_out=missing)
+    return True
 
 
 DESIGN_METRICS = ("gamma_opt", "gamma", "closed_loop_hinf_norm", "controller_order",
@@ -206,27 +223,100 @@ def jturn_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def maneuver_table(cache_dir: Path, results_dir: Path) -> pd.DataFrame:
-    """Every standard manoeuvre of ``scenarios/maneuvers/`` on its models, as rows
-    (maneuver, model, metric, value); keeps each summary.json and its figures.
+def maneuver_rows(name: str, cache_dir: Path, results_dir: Path) -> list[dict[str, Any]]:
+    """The standard manoeuvre ``name`` (of ``scenarios/maneuvers/``) on its models, as
+    rows (maneuver, model, metric, value); keeps its summary.json and its figures.
 
-    The values are the manoeuvres' scalar metrics (``flat_metrics``: per-run lists such as
+    The values are the manoeuvre's scalar metrics (``flat_metrics``: per-run lists such as
     the sine-with-dwell amplitudes are summarised by their worst values); a pass/fail
     is 1/0. Scenario overrides (``--set``) do not apply: a manoeuvre file has its own keys.
     """
-    from lkbench.maneuvers.procedure import flat_metrics, maneuver_names, run_maneuver
+    from lkbench.maneuvers.procedure import flat_metrics, run_maneuver
 
-    rows = []
-    for name in maneuver_names():
-        scratch = output_path(cache_dir, "maneuvers", name)
-        summary = run_maneuver(name, scratch)
-        for produced in (scratch / "summary.json", *sorted(scratch.glob("*.png"))):
-            copy_file(produced, output_path(results_dir, "maneuvers", name, produced.name))
-        rows += [{"maneuver": name, "model": model, "metric": metric,
-                  "value": math.nan if value is None else float(value)}
-                 for model, values in flat_metrics(summary).items()
-                 for metric, value in values.items()]
-    return pd.DataFrame(rows)
+    scratch = output_path(cache_dir, "maneuvers", name)
+    summary = run_maneuver(name, scratch)
+    for produced in (scratch / "summary.json", *sorted(scratch.glob("*.png"))):
+        copy_file(produced, output_path(results_dir, "maneuvers", name, produced.name))
+    return [{"maneuver": name, "model": model, "metric": metric,
+             "value": math.nan if value is None else float(value)}
+            for model, values in flat_metrics(summary).items()
+            for metric, value in values.items()]
+
+
+FIGURE_COST_S = 0.5
+DESIGN_COST_S = 3.0
+JTURN_COST_S = 2.0
+MANEUVER_COST_S = {"iso4138_constant_radius": 7.0, "sine_with_dwell": 6.5,
+                   "iso7401_step_steer": 1.0}
+"""Estimated CPU time of the jobs other than runs [s] (a manoeuvre not named here: its
+mean), in the units of ``sweep.CPU_S_PER_SIMULATED_S``; only their order matters."""
+
+
+def other_jobs(cache_dir: Path, results_dir: Path, overrides: list[str] | None,
+               only: tuple[str, ...]) -> list[Job]:
+    """The jobs of the tables in ``only`` that are not sweeps: one for the designs and
+    Fig. 6, one for the J-turn, one per manoeuvre."""
+    from lkbench.maneuvers.procedure import maneuver_names
+
+    jobs = []
+    if "design" in only:
+        figure = output_path(results_dir, "figures", "fig6_bode.png")
+        jobs.append(Job("design", design_table, (overrides, figure), DESIGN_COST_S))
+    if "jturn" in only:
+        jobs.append(Job("jturn", jturn_table, (cache_dir, results_dir), JTURN_COST_S))
+    if "maneuvers" in only:
+        mean = sum(MANEUVER_COST_S.values()) / len(MANEUVER_COST_S)
+        jobs += [Job(f"maneuver {name}", maneuver_rows, (name, cache_dir, results_dir),
+                     MANEUVER_COST_S.get(name, mean)) for name in maneuver_names()]
+    return jobs
+
+
+@dataclass
+class Pipeline:
+    """The submitter of reproduce's sweeps (``lkbench.study.sweep.Submitter``): it sends
+    the runs together with every other job to one runner and yields the runs' records;
+    a figure's job is sent once the runs it draws have finished. The other jobs' values
+    are kept in ``values`` (by job key); a job that died is an error."""
+
+    runner: Runner
+    jobs: list[Job]
+    figures: list[tuple[Job, set[str]]]
+    progress: ProgressCallback | None = None
+    runs_in_sweeps: int = 0
+    """Distinct runs of the sweeps, those taken from the cache included (for the progress)."""
+    values: dict[str, Any] = field(default_factory=dict)
+
+    def __call__(self, runs: list[SweepRun], workers: int) -> Iterator[dict[str, Any]]:
+        unfinished = {run.run_id: run for run in runs}
+        waiting = list(self.figures)
+        total = self.runs_in_sweeps + len(self.jobs) + len(waiting)
+        for job in [*map(run_job, runs), *self.jobs]:
+            self.runner.submit(job)
+        waiting = self._release(waiting, unfinished)
+        finished = self.runs_in_sweeps - len(runs)
+        self._report(finished, total)
+        for job, value in self.runner.results():
+            if job.key in unfinished:
+                yield run_record(unfinished.pop(job.key), value)
+                waiting = self._release(waiting, unfinished)
+            elif isinstance(value, Died):
+                raise LkbenchError(f"{job.key}: {value.reason}")
+            else:
+                self.values[job.key] = value
+            finished += 1
+            self._report(finished, total)
+
+    def _release(self, waiting: list[tuple[Job, set[str]]], unfinished: dict[str, SweepRun]
+                 ) -> list[tuple[Job, set[str]]]:
+        """Submit the figures none of whose runs is unfinished; return the others."""
+        for job, needs in waiting:
+            if not needs & unfinished.keys():
+                self.runner.submit(job)
+        return [(job, needs) for job, needs in waiting if needs & unfinished.keys()]
+
+    def _report(self, finished: int, total: int) -> None:
+        if self.progress is not None:
+            self.progress(finished, total)
 
 
 def reproduce(
@@ -236,33 +326,42 @@ def reproduce(
     overrides: list[str] | None = None,
     progress: ProgressCallback | None = None,
     only: tuple[str, ...] = TABLES,
+    runner: Runner | None = None,
 ) -> Reproduction:
-    """Run the paper's sweeps, J-turn and designs; write tables and figures.
+    """Run the paper's sweeps, J-turn, designs and manoeuvres; write tables and figures.
 
     ``only`` restricts the work to some of ``TABLES`` (and skips the figures unless
-    every table is made).
+    every table is made). The jobs run on ``runner`` (default: a pool of ``workers``
+    processes for this call, ``workers`` = 1 this process).
     """
+    if runner is None:
+        with local_runner(workers) as local:
+            return reproduce(cache_dir, results_dir, workers, overrides, progress, only, local)
     needed = {name for table in only for name in TABLE_SWEEPS.get(table, ())}
     sweeps = {s.name: s for s in load_paper_sweeps(overrides) if s.name in needed}
     wanted = {run.run_id for sweep in sweeps.values() for run in sweep.runs}
     cached = wanted & {run_id for sweep in sweeps.values()
                        for run_id in read_records(sweep_folder(sweep, cache_dir) / "runs.jsonl")}
-    run_sweeps(list(sweeps.values()), cache_dir, workers, progress)
+    figures = (figure_jobs(sweeps, cache_dir, output_path(results_dir, "figures"))
+               if set(only) == set(TABLES) else [])
+    pipeline = Pipeline(runner, other_jobs(cache_dir, results_dir, overrides, only), figures,
+                        progress, len(wanted))
+    run_sweeps(list(sweeps.values()), cache_dir, workers, submit=pipeline)
     tables = build_tables(sweeps, cache_dir, only)
-    figures: list[Path] = []
-    if set(only) == set(TABLES):
-        figures = write_figures(sweeps, cache_dir, output_path(results_dir, "figures"))
+    written = [Path(job.args[-1]) for job, _ in figures if pipeline.values[job.key]]
     if "design" in only:
-        figures.append(output_path(results_dir, "figures", "fig6_bode.png"))
-        tables["design"] = design_table(overrides, figures[-1])
+        tables["design"] = pipeline.values["design"]
+        written.append(output_path(results_dir, "figures", "fig6_bode.png"))
     if "jturn" in only:
-        tables["jturn"] = jturn_table(cache_dir, results_dir)
-        figures.append(output_path(results_dir, "jturn", "fig3_jturn.png"))
+        tables["jturn"] = pipeline.values["jturn"]
+        written.append(output_path(results_dir, "jturn", "fig3_jturn.png"))
     if "maneuvers" in only:
-        tables["maneuvers"] = maneuver_table(cache_dir, results_dir)
-        figures += sorted(output_path(results_dir, "maneuvers").glob("*/*.png"))
+        tables["maneuvers"] = pd.DataFrame(
+            [row for job in pipeline.jobs if job.fn is maneuver_rows
+             for row in pipeline.values[job.key]])
+        written += sorted(output_path(results_dir, "maneuvers").glob("*/*.png"))
     write_tables(tables, output_path(results_dir, "tables"))
-    return Reproduction(tables, figures, len(wanted - cached), len(cached))
+    return Reproduction(tables, written, len(wanted - cached), len(cached))
 
 
 def reproduce_header(outcome: Reproduction, wall_time: float, workers: int) -> str:

@@ -14,12 +14,8 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections import Counter, deque
 from collections.abc import Callable, Iterator, Mapping
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -27,10 +23,12 @@ import pandas as pd
 
 from lkbench.errors import WriteFailed
 from lkbench.outputs import OutputLock, atomic_file, make_folder, open_no_follow, output_path
+from lkbench.registry import default_plant
 from lkbench.results import json_safe, versions
 from lkbench.sim.metrics import STEADY_METRICS, TRACKING_METRICS
 from lkbench.study.sweep_spec import Sweep, SweepRun
-from lkbench.study.workers import die_with_parent
+from lkbench.study.workers import MAX_ATTEMPTS as MAX_ATTEMPTS  # re-exported
+from lkbench.study.workers import Died, Job, Runner, local_runner
 
 ProgressCallback = Callable[[int, int], None]
 Submitter = Callable[[list[SweepRun], int], Iterator[dict[str, Any]]]
@@ -39,8 +37,9 @@ RECORDS_FILE = "runs.jsonl"
 OUTPUT_FILES = (RECORDS_FILE, "aggregate.csv", "aggregate.parquet")
 """What a sweep writes into its folder."""
 METRIC_ORDER = (*TRACKING_METRICS, *STEADY_METRICS)
-MAX_ATTEMPTS = 3
-"""A run whose worker process dies is tried this many times in all."""
+CPU_S_PER_SIMULATED_S = {"multibody": 0.04, "single_track": 0.002}
+"""Estimated CPU time of a run per second simulated, by plant [s/s] (a plant not named
+here counts as the multi-body one): the costliest runs start first."""
 
 
 def execute_run(run: SweepRun) -> dict[str, Any]:
@@ -283,58 +282,45 @@ def save_parquet_atomically(frame: pd.DataFrame, path: Path) -> None:
         frame.to_parquet(staging, index=False)
 
 
-def run_local(runs: list[SweepRun], workers: int) -> Iterator[dict[str, Any]]:
-    """Records of ``runs`` as they finish, from a pool of ``workers`` processes.
+def run_job(run: SweepRun) -> Job:
+    """The job of one run (:func:`execute_run`), its cost estimated from the simulated
+    time and the plant, its builds named by plant configuration and controller design."""
+    data = run.scenario_data
+    plant = run.plant or data.get("plant") or default_plant()
+    where = [data.get("vehicle_file"), run.base_dir if data.get("vehicle_file") else None]
+    built = json.dumps([plant, *where, data.get("perturbation"), data.get("plants")],
+                       sort_keys=True)
+    designed = json.dumps([run.controller, *where, data.get("speed_m_s"), data.get("control"),
+                           data.get("controllers")], sort_keys=True)
+    cost = float(data.get("duration_s", 10.0)) * CPU_S_PER_SIMULATED_S.get(
+        plant, CPU_S_PER_SIMULATED_S["multibody"])
+    return Job(run.run_id, execute_run, (run,), cost, (f"plant {built}", f"design {designed}"))
 
-    At most ``workers`` runs are in flight, so when a worker process dies only the runs
-    in flight are suspects: they are retried in a fresh pool, up to ``MAX_ATTEMPTS``
-    times each, then recorded as failed. ``workers`` = 1 runs in this process.
-    """
-    if workers <= 1:
+
+def run_record(run: SweepRun, value: dict[str, Any] | Died) -> dict[str, Any]:
+    """The record of a finished run job: its value, or a failed record if it died."""
+    return failed_record(run, value.reason) if isinstance(value, Died) else value
+
+
+def submitter(runner: Runner) -> Submitter:
+    """A ``Submitter`` that runs the runs on ``runner`` (whose workers stay warm from one
+    sweep to the next)."""
+
+    def submit(runs: list[SweepRun], workers: int) -> Iterator[dict[str, Any]]:
+        jobs = {run.run_id: run for run in runs}
         for run in runs:
-            yield execute_run(run)
-        return
-    queue = deque(runs)
-    attempts: Counter[str] = Counter()
-    while queue:
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                                   initializer=die_with_parent, initargs=(os.getpid(),))
-        in_flight: dict[Future[dict[str, Any]], SweepRun] = {}
-        try:
-            broken = False
-            while (queue or in_flight) and not broken:
-                while queue and len(in_flight) < workers and not broken:
-                    try:
-                        in_flight[pool.submit(execute_run, queue[0])] = queue[0]
-                        queue.popleft()
-                    except BrokenProcessPool:  # broke since the last wait: not this run's fault
-                        broken = True
-                if not in_flight:
-                    break
-                finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    run = in_flight.pop(future)
-                    try:
-                        yield future.result()
-                    except BrokenProcessPool:
-                        broken = True
-                        yield from _retry_or_fail(run, attempts, queue)
-            for future, run in in_flight.items():  # the pool broke: all in flight are suspects
-                wait([future])
-                yield from _retry_or_fail(run, attempts, queue)
-            in_flight.clear()
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
+            runner.submit(run_job(run))
+        for job, value in runner.results():
+            yield run_record(jobs[job.key], value)
+
+    return submit
 
 
-def _retry_or_fail(
-    run: SweepRun, attempts: Counter[str], queue: deque[SweepRun]
-) -> Iterator[dict[str, Any]]:
-    attempts[run.run_id] += 1
-    if attempts[run.run_id] < MAX_ATTEMPTS:
-        queue.appendleft(run)
-        return
-    yield failed_record(run, f"worker process died {MAX_ATTEMPTS} times running it")
+def run_local(runs: list[SweepRun], workers: int) -> Iterator[dict[str, Any]]:
+    """Records of ``runs`` as they finish, from a pool of ``workers`` processes started
+    for them (``lkbench.study.workers``); ``workers`` = 1 runs them in this process."""
+    with local_runner(workers) as runner:
+        yield from submitter(runner)(runs, workers)
 
 
 def failed_record(run: SweepRun, reason: str) -> dict[str, Any]:
