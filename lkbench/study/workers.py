@@ -16,9 +16,10 @@ in C code) takes only its own job with it: that job is retried on a fresh worker
 Workers end with the command that started them (:func:`die_with_parent`): on Linux the
 kernel sends a worker SIGKILL when its parent ends (``prctl(PR_SET_PDEATHSIG)``);
 elsewhere a daemon thread polls the parent's process id every ``POLL_S`` seconds.
-Workers ignore SIGINT (a Ctrl-C interrupts the command, which then stops them) and turn
-SIGTERM into ``SystemExit``, so that a file they were writing is removed, not left half
-written.
+A worker does nothing on SIGINT (a Ctrl-C interrupts the command, which then stops its
+workers; the handler is a function, not SIG_IGN, so that ``lkbench.user_code`` still
+tells a plugin's own ``KeyboardInterrupt`` from a Ctrl-C) and turns SIGTERM into
+``SystemExit``, so that a file it was writing is removed, not left half written.
 """
 
 from __future__ import annotations
@@ -250,7 +251,7 @@ def serve(conn: Connection, parent_pid: int) -> None:
     """A worker's life: run each ``(fn, args)`` received, send back ``("done", value)``
     or ``("raised", exception)``; end on ``None`` or when the parent's end closes."""
     die_with_parent(parent_pid)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, _leave_to_parent)
     signal.signal(signal.SIGTERM, _exit_on_terminate)
     while True:
         try:
@@ -268,6 +269,10 @@ def serve(conn: Connection, parent_pid: int) -> None:
             conn.send(reply)
         except (BrokenPipeError, ConnectionResetError):
             return
+
+
+def _leave_to_parent(signum: int, frame: FrameType | None) -> None:
+    """A Ctrl-C reaches the whole process group: the parent acts on it, stopping us."""
 
 
 def _exit_on_terminate(signum: int, frame: FrameType | None) -> None:
