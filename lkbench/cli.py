@@ -378,7 +378,7 @@ def check(
     golden = {k: v for k, v in read_golden(golden_path).items() if k in selected}
     with tempfile.TemporaryDirectory(prefix="lkbench-check-") as scratch:
         outcome = _reproduce_into(Path(scratch) / "cache", Path(scratch) / "results", workers,
-                                  overrides, selected, scheduler)
+                                  overrides, selected, scheduler, figures=False)
     diffs = compare(tables_to_json(outcome.tables), golden)
     if diffs:
         for diff in diffs:
@@ -391,7 +391,7 @@ def check(
 
 def _reproduce_into(
     cache: Path, results: Path, workers: int | None, overrides: list[str] | None,
-    only: tuple[str, ...] = TABLES, scheduler: str | None = None,
+    only: tuple[str, ...] = TABLES, scheduler: str | None = None, figures: bool = True,
 ) -> Reproduction:
     for sweep_ in load_paper_sweeps(overrides):
         for run_ in sweep_.runs:
@@ -400,7 +400,7 @@ def _reproduce_into(
     progress = LazyProgress()
     try:
         return reproduce(cache, results, workers or os.cpu_count() or 1, overrides,
-                         progress.task("reproduce"), only, submitter)
+                         progress.task("reproduce"), only, submitter, figures)
     finally:
         progress.close()
         if submitter is not None:

@@ -12,6 +12,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from lkbench.study.dask_backend import DaskSubmitter  # noqa: E402
+from lkbench.study.reproduce import reproduce  # noqa: E402
 from lkbench.study.sweep import RECORDS_FILE, read_records, run_sweep  # noqa: E402
 from lkbench.study.sweep_spec import load_sweep  # noqa: E402
 
@@ -58,6 +59,21 @@ def test_dask_gives_exactly_the_local_pool_table(cluster, tmp_path):
     a = read_records(local.folder / RECORDS_FILE)
     b = read_records(remote.folder / RECORDS_FILE)
     assert {k: v["metrics"] for k, v in a.items()} == {k: v["metrics"] for k, v in b.items()}
+
+
+def test_the_jobs_of_reproduce_give_on_dask_the_tables_of_this_process(cluster, tmp_path):
+    only = ("design", "jturn")
+    here = reproduce(tmp_path / "c1", tmp_path / "r1", workers=1, only=only, figures=False)
+    submitter = DaskSubmitter(cluster.scheduler_address)
+    try:
+        there = reproduce(tmp_path / "c2", tmp_path / "r2", workers=2, only=only,
+                          runner=submitter, figures=False)
+    finally:
+        submitter.close()
+    assert set(here.tables) == set(there.tables) == set(only)
+    for name in only:
+        pd.testing.assert_frame_equal(here.tables[name], there.tables[name], check_exact=True)
+    assert (tmp_path / "r2" / "jturn" / "fig3_jturn.png").exists()
 
 
 def test_killing_a_worker_mid_sweep_loses_and_duplicates_nothing(cluster, tmp_path):

@@ -183,10 +183,10 @@ JTURN_METRICS = ("yaw_rate_steady_deg_s", "ay_steady_m_s2", "yaw_rate_rise_time_
                  "yaw_rate_peak_deg_s")
 
 
-def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
+def design_table(overrides: list[str] | None, figure: Path | None) -> pd.DataFrame:
     """The two H∞ designs of each of ``DESIGN_SCENARIOS`` (γ_opt, γ, verified norm,
-    stability of the controller and of the sampled-data loop, |K(jω)|) and Fig. 6 (on
-    circle_300)."""
+    stability of the controller and of the sampled-data loop, |K(jω)|) and, if a
+    ``figure`` file is given, Fig. 6 (on circle_300)."""
     from lkbench.scenario.config import load_scenario
     from lkbench.study import design
 
@@ -204,8 +204,9 @@ def design_table(overrides: list[str] | None, figure: Path) -> pd.DataFrame:
                 **{f"controller_gain_{w:g}_rad_s": g
                    for w, g in zip(gains["omega_rad_s"], gains["sigma_max"], strict=True)},
             })  # fmt: skip
-    design.write_bode_figure(design.scenario_context(load_scenario("circle_300", overrides),
-                                                     "proposed_hinf"), figure)
+    if figure is not None:
+        design.write_bode_figure(design.scenario_context(load_scenario("circle_300", overrides),
+                                                         "proposed_hinf"), figure)
     return pd.DataFrame(rows)
 
 
@@ -253,14 +254,14 @@ mean), in the units of ``sweep.CPU_S_PER_SIMULATED_S``; only their order matters
 
 
 def other_jobs(cache_dir: Path, results_dir: Path, overrides: list[str] | None,
-               only: tuple[str, ...]) -> list[Job]:
-    """The jobs of the tables in ``only`` that are not sweeps: one for the designs and
-    Fig. 6, one for the J-turn, one per manoeuvre."""
+               only: tuple[str, ...], figures: bool) -> list[Job]:
+    """The jobs of the tables in ``only`` that are not sweeps: one for the designs (and
+    Fig. 6 if ``figures``), one for the J-turn, one per manoeuvre."""
     from lkbench.maneuvers.procedure import maneuver_names
 
     jobs = []
     if "design" in only:
-        figure = output_path(results_dir, "figures", "fig6_bode.png")
+        figure = output_path(results_dir, "figures", "fig6_bode.png") if figures else None
         jobs.append(Job("design", design_table, (overrides, figure), DESIGN_COST_S))
     if "jturn" in only:
         jobs.append(Job("jturn", jturn_table, (cache_dir, results_dir), JTURN_COST_S))
@@ -327,31 +328,35 @@ def reproduce(
     progress: ProgressCallback | None = None,
     only: tuple[str, ...] = TABLES,
     runner: Runner | None = None,
+    figures: bool = True,
 ) -> Reproduction:
     """Run the paper's sweeps, J-turn, designs and manoeuvres; write tables and figures.
 
-    ``only`` restricts the work to some of ``TABLES`` (and skips the figures unless
-    every table is made). The jobs run on ``runner`` (default: a pool of ``workers``
-    processes for this call, ``workers`` = 1 this process).
+    ``only`` restricts the work to some of ``TABLES`` (and skips Figs. 7-10 unless
+    every table is made); ``figures`` = False skips Figs. 6-10 (the J-turn and the
+    manoeuvres draw theirs anyway). The jobs run on ``runner`` (default: a pool of
+    ``workers`` processes for this call, ``workers`` = 1 this process).
     """
     if runner is None:
         with local_runner(workers) as local:
-            return reproduce(cache_dir, results_dir, workers, overrides, progress, only, local)
+            return reproduce(cache_dir, results_dir, workers, overrides, progress, only, local,
+                             figures)
     needed = {name for table in only for name in TABLE_SWEEPS.get(table, ())}
     sweeps = {s.name: s for s in load_paper_sweeps(overrides) if s.name in needed}
     wanted = {run.run_id for sweep in sweeps.values() for run in sweep.runs}
     cached = wanted & {run_id for sweep in sweeps.values()
                        for run_id in read_records(sweep_folder(sweep, cache_dir) / "runs.jsonl")}
-    figures = (figure_jobs(sweeps, cache_dir, output_path(results_dir, "figures"))
-               if set(only) == set(TABLES) else [])
-    pipeline = Pipeline(runner, other_jobs(cache_dir, results_dir, overrides, only), figures,
-                        progress, len(wanted))
+    drawn = (figure_jobs(sweeps, cache_dir, output_path(results_dir, "figures"))
+             if figures and set(only) == set(TABLES) else [])
+    pipeline = Pipeline(runner, other_jobs(cache_dir, results_dir, overrides, only, figures),
+                        drawn, progress, len(wanted))
     run_sweeps(list(sweeps.values()), cache_dir, workers, submit=pipeline)
     tables = build_tables(sweeps, cache_dir, only)
-    written = [Path(job.args[-1]) for job, _ in figures if pipeline.values[job.key]]
+    written = [Path(job.args[-1]) for job, _ in drawn if pipeline.values[job.key]]
     if "design" in only:
         tables["design"] = pipeline.values["design"]
-        written.append(output_path(results_dir, "figures", "fig6_bode.png"))
+        if figures:
+            written.append(output_path(results_dir, "figures", "fig6_bode.png"))
     if "jturn" in only:
         tables["jturn"] = pipeline.values["jturn"]
         written.append(output_path(results_dir, "jturn", "fig3_jturn.png"))
