@@ -244,9 +244,9 @@ def maneuver_rows(name: str, cache_dir: Path, results_dir: Path) -> list[dict[st
             for metric, value in values.items()]
 
 
-FIGURE_COST_S = 0.5
-DESIGN_COST_S = 3.0
-JTURN_COST_S = 2.0
+FIGURE_COST_S = 0.4
+DESIGN_COST_S = 1.5
+JTURN_COST_S = 1.5
 MANEUVER_COST_S = {"iso4138_constant_radius": 7.0, "sine_with_dwell": 6.5,
                    "iso7401_step_steer": 1.0}
 """Estimated CPU time of the jobs other than runs [s] (a manoeuvre not named here: its
