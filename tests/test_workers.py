@@ -111,7 +111,17 @@ def test_ctrl_c_during_a_pool_sweep_keeps_finished_runs_and_leaves_no_worker(tmp
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     assert "interrupted: finished runs are kept" in err and "Traceback" not in err
-    assert not [p for p in workers if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    deadline = time.monotonic() + 5.0  # the resource tracker ends once its pipe closes
+    while [p for p in workers if _alive(psutil, p)] and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [p.cmdline() for p in workers if _alive(psutil, p)]
     kept = read_records(records)
     assert kept and all(r["status"] == "ok" for r in kept.values())
     assert not [p.name for p in (out / "timeseries").iterdir() if ".tmp" in p.name]
+
+
+def _alive(psutil, process) -> bool:
+    try:
+        return process.is_running() and process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
