@@ -320,6 +320,10 @@ def reproduce_command(
     overrides: Annotated[
         list[str] | None, typer.Option("--set", help="override a key in every run")
     ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="run on a dask.distributed cluster at this address (tcp://HOST:PORT)"),
+    ] = None,
 ) -> None:
     """Regenerate the paper's Tables 1-4, the J-turn, the designs and the standard
     manoeuvres in OUT (default ./results) and the Markdown report."""
@@ -334,7 +338,7 @@ def reproduce_command(
     check_output_folder(cache, "--cache")
     check_output_file(report_file, "--report")
     start = time.perf_counter()
-    outcome = _reproduce_into(cache, out, workers, overrides)
+    outcome = _reproduce_into(cache, out, workers, overrides, scheduler=scheduler)
     wall = time.perf_counter() - start
     calibration_file = out / "tables" / "calibration.csv"
     write_results_doc(outcome.tables, report_file,
@@ -366,6 +370,10 @@ def check(
         Path | None,
         typer.Option("--golden", help="golden metrics file (default: the one lkbench ships)"),
     ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="run on a dask.distributed cluster at this address (tcp://HOST:PORT)"),
+    ] = None,
 ) -> None:
     """Regenerate every metric from scratch and compare with the golden metrics (exit 1 if
     moved beyond a metric's tolerance: tolerances.json next to the golden file, else the
@@ -382,7 +390,7 @@ def check(
     golden = {k: v for k, v in read_golden(golden_path).items() if k in selected}
     with tempfile.TemporaryDirectory(prefix="lkbench-check-") as scratch:
         outcome = _reproduce_into(Path(scratch) / "cache", Path(scratch) / "results", workers,
-                                  overrides, selected)
+                                  overrides, selected, scheduler, figures=False)
     diffs = compare(tables_to_json(outcome.tables), golden, tolerances)
     if diffs:
         for diff in diffs:
@@ -395,19 +403,23 @@ def check(
 
 def _reproduce_into(
     cache: Path, results: Path, workers: int | None, overrides: list[str] | None,
-    only: tuple[str, ...] = TABLES,
+    only: tuple[str, ...] = TABLES, scheduler: str | None = None, figures: bool = True,
 ) -> Reproduction:
+    from lkbench.study.dask_backend import DaskSubmitter
     from lkbench.study.reproduce import load_paper_sweeps, reproduce
 
     for sweep_ in load_paper_sweeps(overrides):
         for run_ in sweep_.runs:
             _check_names(run_.plant or default_plant(), run_.controller)
+    submitter = DaskSubmitter(scheduler) if scheduler else None
     progress = LazyProgress()
     try:
         return reproduce(cache, results, workers or os.cpu_count() or 1, overrides,
-                         progress.task("reproduce"), only)
+                         progress.task("reproduce"), only, submitter, figures)
     finally:
         progress.close()
+        if submitter is not None:
+            submitter.close()
 
 
 @app.command("jturn")
