@@ -32,3 +32,17 @@ def cli(monkeypatch, capsys):
         return CliResult(code, captured.out, captured.err)
 
     return invoke
+
+
+@pytest.fixture
+def fresh_designs():
+    """Empty the H-infinity design caches before and after a test: they are keyed by the
+    design's inputs (DesignSpec), which do not hold the weights a test may patch."""
+    from lkbench.control import hinf
+
+    hinf.design.cache_clear()
+    hinf._discrete.cache_clear()
+    yield
+    hinf.design.cache_clear()
+    hinf._discrete.cache_clear()
+

@@ -5,20 +5,13 @@ from pathlib import Path
 
 import pytest
 
-from lkbench.control import hinf, weights
+from lkbench.control import weights
 
 REPO = Path(__file__).resolve().parents[1]
 CHECK = ("check", "--only", "table1", "--workers", "1")  # in-process: sees monkeypatches
 
 
-@pytest.fixture(autouse=True)
-def fresh_designs():
-    """Designs are cached by their inputs; a patched weight is not one of them."""
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
-    yield
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
+pytestmark = pytest.mark.usefixtures("fresh_designs")
 
 
 def test_check_passes_on_main(cli):

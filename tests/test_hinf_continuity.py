@@ -35,14 +35,7 @@ LIPSCHITZ = 10.0
 """Allowed amplification of the relative perturbation."""
 
 
-@pytest.fixture(autouse=True)
-def fresh_designs():
-    """The design caches are keyed by DesignSpec, which does not hold the weights."""
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
-    yield
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
+pytestmark = pytest.mark.usefixtures("fresh_designs")
 
 
 def perturb(monkeypatch: pytest.MonkeyPatch, parameter: str, rel: float) -> list[str]:
