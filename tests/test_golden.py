@@ -86,23 +86,26 @@ def test_a_long_table_takes_the_tolerance_of_the_metric_it_names():
 
 
 def _rows(values: dict[tuple[str, str], float]) -> dict[tuple[str, str, str], float | None]:
+    """(row key, metric) -> value, as rows of table2."""
     return {("table2", row, metric): v for (row, metric), v in values.items()}
 
 
 def test_derived_tolerances_are_relative_above_the_noise_and_absolute_at_it():
     from lkbench.study.golden import SAFETY, derive_tolerances
 
-    default = _rows({("cubic", "delta_std_deg"): 5.8e-5, ("heading", "delta_std_deg"): 0.2,
-                     ("cubic", "y_e_mean_m"): 0.5})
-    sparse = _rows({("cubic", "delta_std_deg"): 9.0e-5,  # moved by 55 %: numerical noise
-                    ("heading", "delta_std_deg"): 0.2 * (1 + 1e-4),
-                    ("cubic", "y_e_mean_m"): 0.5})
+    default = _rows({("controller=cubic", "delta_std_deg"): 5.8e-5,
+                     ("controller=heading", "delta_std_deg"): 0.2,
+                     ("controller=cubic", "y_e_mean_m"): 0.5})
+    sparse = _rows({("controller=cubic", "delta_std_deg"): 9.0e-5,  # +55 %: numerical noise
+                    ("controller=heading", "delta_std_deg"): 0.2 * (1 + 1e-4),
+                    ("controller=cubic", "y_e_mean_m"): 0.5})
     tolerances = derive_tolerances(default, sparse)
-    std = tolerances["delta_std_deg"]
-    assert std.absolute == pytest.approx(SAFETY * 3.2e-5)
-    assert std.relative == pytest.approx(SAFETY * 1e-4)
-    assert tolerances["y_e_mean_m"].relative == 1e-5  # identical: the floor REL_TOL
-    # a +55 % noise row passes, a 2 % move of the real value does not
+    noise = tolerances["table2: controller=cubic: delta_std_deg"]
+    assert noise.absolute == pytest.approx(SAFETY * 3.2e-5) and noise.relative == 1e-5
+    assert tolerances["table2: controller=heading: delta_std_deg"].relative == pytest.approx(
+        SAFETY * 1e-4)
+    assert tolerances["table2: controller=cubic: y_e_mean_m"].relative == 1e-5  # identical
+    # the noise row passes at +55 %, a 2 % move of the other does not
     golden = {"table2": [{"controller": "cubic", "delta_std_deg": 5.8e-5},
                          {"controller": "heading", "delta_std_deg": 0.2}]}
     moved = {"table2": [{"controller": "cubic", "delta_std_deg": 9.0e-5},

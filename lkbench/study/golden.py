@@ -10,11 +10,11 @@ a value outside the metric's tolerance |new - golden| <= abs + rel*|golden|. NaN
 Tolerances (``tolerances.json`` next to the golden file, written by
 ``benchmarks/convergence.py``) cover what varies between correct runs of the same code --
 round-off, another machine's libraries -- measured as the spread between the dense and the
-sparse constraint Jacobian (one discretisation, two linear-algebra paths): per metric,
-rel = ``SAFETY`` x the largest relative spread of a row above the metric's noise level, abs =
-``SAFETY`` x the largest absolute spread of a row at the noise level (``NOISE_RATIO``: a
+sparse constraint Jacobian (one discretisation, two linear-algebra paths): per cell,
+rel = ``SAFETY`` x its relative spread, or, for a cell at the noise level (``NOISE_RATIO``: a
 value that moves by more than a tenth of itself is numerical noise, e.g. the delta STD of a
-noise-free circle run), never below ``REL_TOL`` and ``DEFAULT_ABS_TOL``. The
+noise-free circle run), abs = ``SAFETY`` x its absolute spread; never below ``REL_TOL`` and
+``DEFAULT_ABS_TOL``. The
 discretisation error (docs/model.md) is systematic, the same on every machine, and so not
 part of a check's tolerance.
 """
@@ -57,7 +57,8 @@ class Tolerance:
 
 
 Tolerances = dict[str, Tolerance]
-"""Metric name -> its tolerance; a metric not listed gets ``Tolerance()``."""
+"""Cell (``cell_name``) -> its tolerance; a cell not listed gets ``REL_TOL`` (and
+``SAMPLE_TOL`` for a sampled time)."""
 
 
 @dataclass(frozen=True)
@@ -136,25 +137,29 @@ def row_values(tables: dict[str, pd.DataFrame]) -> Rows:
     return values
 
 
+def cell_name(table: str, row: str, metric: str) -> str:
+    """The key of one cell in a tolerances file: ``table: row: metric``."""
+    return f"{table}: {row}: {metric}"
+
+
 def derive_tolerances(default: Rows, other_path: Rows) -> Tolerances:
-    """Per-metric tolerances from the spread between two linear-algebra paths of one
-    discretisation (module docstring)."""
-    spread: dict[str, tuple[float, float]] = {}
-    for (_table, _row, metric), value in default.items():
-        other = other_path.get((_table, _row, metric))
+    """Per-cell tolerances from the spread between two linear-algebra paths of one
+    discretisation (module docstring): each cell its own, since a chaotic run (a
+    controller that noise drives erratically) spreads by orders of magnitude more than
+    its neighbours."""
+    tolerances: Tolerances = {}
+    for (table, row, metric), value in sorted(default.items()):
+        other = other_path.get((table, row, metric))
         if value is None or other is None or not (math.isfinite(value)
                                                   and math.isfinite(other)):
             continue
-        relative, absolute = spread.get(metric, (0.0, 0.0))
-        moved = abs(other - value)
-        if moved <= NOISE_RATIO * abs(value):
-            relative = max(relative, moved / abs(value)) if value else relative
+        moved, base = abs(other - value), _base_absolute(metric)
+        if value and moved <= NOISE_RATIO * abs(value):
+            tolerance = Tolerance(base, max(REL_TOL, SAFETY * moved / abs(value)))
         else:
-            absolute = max(absolute, moved)
-        spread[metric] = (relative, absolute)
-    return {metric: Tolerance(max(_base_absolute(metric), SAFETY * absolute),
-                              max(REL_TOL, SAFETY * relative))
-            for metric, (relative, absolute) in sorted(spread.items())}
+            tolerance = Tolerance(max(base, SAFETY * moved), REL_TOL)
+        tolerances[cell_name(table, row, metric)] = tolerance
+    return tolerances
 
 
 def _base_absolute(metric: str) -> float:
@@ -162,7 +167,7 @@ def _base_absolute(metric: str) -> float:
 
 
 def write_tolerances(tolerances: Tolerances, path: Path) -> None:
-    """The tolerances as JSON (metric -> {"abs", "rel"}), written atomically."""
+    """The tolerances as JSON (cell -> {"abs", "rel"}), written atomically."""
     data = {m: {"abs": t.absolute, "rel": t.relative} for m, t in tolerances.items()}
     write_text(path, json.dumps(data, indent=1) + "\n")
 
@@ -226,12 +231,13 @@ def compare(
                 if metric not in fresh or metric not in old:
                     side = "regenerated results" if metric not in fresh else "golden file"
                     diffs.append(Difference(table, key, metric, f"metric missing from the {side}"))
-                elif not _close(_tolerance(chosen, _metric_of(old, metric)), fresh[metric],
-                                old[metric]):
+                elif not _close(_tolerance(chosen, table, key, _metric_of(old, metric)),
+                                fresh[metric], old[metric]):
                     diffs.append(Difference(table, key, metric,
                                             f"{old[metric]} -> {fresh[metric]}"))
     return diffs
 
 
-def _tolerance(tolerances: Tolerances, metric: str) -> Tolerance:
-    return tolerances.get(metric, Tolerance(_base_absolute(metric), REL_TOL))
+def _tolerance(tolerances: Tolerances, table: str, row: str, metric: str) -> Tolerance:
+    fallback = Tolerance(_base_absolute(metric), REL_TOL)
+    return tolerances.get(cell_name(table, row, metric), fallback)
