@@ -36,6 +36,7 @@ import argparse
 import json
 import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -102,37 +103,105 @@ def _percent(value: float, reference: float) -> float:
         value != reference)
 
 
-def report(values: dict[str, Rows]) -> list[str]:
-    """The Markdown table and the list of the metrics that do not pass."""
-    quarter = values["dt/4"]
-    names = [s for s in SETTINGS if s in values]
+@dataclass(frozen=True)
+class Cell:
+    """One metric of one row: its value per setting, the reference and the default's error."""
+
+    key: tuple[str, str, str]
+    values: dict[str, float]
+    reference: float
+    floor: float
+
+    @property
+    def error(self) -> float:
+        return abs(self.values["default"] - self.reference)
+
+    @property
+    def judged(self) -> bool:
+        """A seeds' spread (``*_sd``) and the seed count are shown, not judged."""
+        metric = self.key[2]
+        return not (metric.endswith("_sd") or metric == "seeds")
+
+    @property
+    def passes(self) -> bool:
+        return self.error <= max(RELATIVE_TARGET * abs(self.reference), self.floor)
+
+
+def cells(values: dict[str, Rows]) -> list[Cell]:
+    """Every cell with a finite value in each setting that has it (default, dt/2, dt/4 at
+    least), against its Richardson reference."""
+    found = []
+    for key in values["dt/4"]:
+        present = {s: rows[key] for s, rows in values.items() if key in rows}
+        if not {"default", "dt/2", "dt/4"} <= present.keys() or any(
+                v is None or not math.isfinite(v) for v in present.values()):
+            continue
+        finite = {s: float(v) for s, v in present.items() if v is not None}
+        floor = max(floor_of(key[2]), statistical_floor(values["default"], key))
+        found.append(Cell(key, finite, 2.0 * finite["dt/4"] - finite["dt/2"], floor))
+    return found
+
+
+def detail(found: list[Cell], names: list[str]) -> list[str]:
+    """Every cell: its reference and each setting's change against it."""
     lines = ["| table | row | metric | reference | " + " | ".join(names) + " |",
              "|---|---|---|---:|" + "---:|" * len(names)]
-    judged = 0
-    failing = []
-    for key, fine in quarter.items():
-        table, row, metric = key
-        found = {s: values[s].get(key) for s in names}
-        got = {s: v for s, v in found.items() if v is not None and math.isfinite(v)}
-        if fine is None or "dt/2" not in got or "default" not in got or len(got) < len(
-                [s for s in names if key in values[s]]):
-            continue
-        reference = 2.0 * fine - got["dt/2"]
-        error = abs(got["default"] - reference)
-        shown = [f"{_percent(got[s], reference):+.3f} % ({got[s] - reference:+.2g})"
-                 if s in got else "" for s in names]
-        lines.append(f"| {table} | {row} | {metric} | {reference:.6g} | " + " | ".join(shown)
-                     + " |")
-        floor = max(floor_of(metric), statistical_floor(values["default"], key))
-        if metric.endswith("_sd") or metric == "seeds":
-            continue
-        judged += 1
-        if error > max(RELATIVE_TARGET * abs(reference), floor):
-            failing.append(f"{table}: {row}: {metric}: default {got['default']:.6g}, "
-                           f"reference {reference:.6g} (floor {floor:.3g})")
-    lines += ["", f"{judged} metrics judged; {len(failing)} outside 0.5 % and their floor:"]
-    lines += [f"- {line}" for line in failing] or ["- none"]
+    for cell in found:
+        shown = [f"{_percent(cell.values[s], cell.reference):+.3f} % "
+                 f"({cell.values[s] - cell.reference:+.2g})" if s in cell.values else ""
+                 for s in names]
+        table, row, metric = cell.key
+        lines.append(f"| {table} | {row} | {metric} | {cell.reference:.6g} | "
+                     + " | ".join(shown) + " |")
     return lines
+
+
+def summary(found: list[Cell]) -> list[str]:
+    """The judged cells by (table, metric): the default's largest error, relative and
+    absolute, RK4's largest distance from the reference, and how many cells fail; the
+    manoeuvre metrics that all pass share one line."""
+    groups: dict[tuple[str, str], list[Cell]] = {}
+    for cell in found:
+        if cell.judged:
+            groups.setdefault((cell.key[0], cell.key[2]), []).append(cell)
+
+    def relative(cell: Cell, setting: str) -> float:
+        return abs(_percent(cell.values[setting], cell.reference))
+
+    def line(table: str, metric: str, group: list[Cell]) -> str:
+        rk4 = [relative(c, "rk4") for c in group if "rk4" in c.values]
+        return (f"| {table} | {metric} | {len(group)} | "
+                f"{max(relative(c, 'default') for c in group):.3g} % | "
+                f"{max(c.error for c in group):.2g} | "
+                f"{f'{max(rk4):.2g} %' if rk4 else ''} | "
+                f"{sum(not c.passes for c in group)} |")
+
+    lines = ["| table | metric | cells | largest error, relative | largest error, absolute "
+             "| RK4 vs reference | outside 0.5 % and floor |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    passing = []
+    for (table, metric), group in sorted(groups.items()):
+        if table == "maneuvers" and all(c.passes for c in group):
+            passing += group
+        else:
+            lines.append(line(table, metric, group))
+    if passing:
+        metrics = len({c.key[2] for c in passing})
+        lines.append(f"| maneuvers | {metrics} other metrics | {len(passing)} | ≤ "
+                     f"{max(relative(c, 'default') for c in passing):.2g} % | | | 0 |")
+    return lines
+
+
+def report(values: dict[str, Rows]) -> list[str]:
+    """The summary, the list of the metrics that do not pass, and every cell."""
+    found = cells(values)
+    judged = [c for c in found if c.judged]
+    failing = [c for c in judged if not c.passes]
+    lines = [*summary(found), "",
+             f"{len(judged)} metrics judged; {len(failing)} outside 0.5 % and their floor:"]
+    lines += [f"- {': '.join(c.key)}: default {c.values['default']:.6g}, reference "
+              f"{c.reference:.6g} (floor {c.floor:.3g})" for c in failing] or ["- none"]
+    return [*lines, "", *detail(found, [s for s in SETTINGS if s in values])]
 
 
 def main() -> None:
