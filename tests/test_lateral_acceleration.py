@@ -32,7 +32,7 @@ def test_the_reported_value_is_not_half_a_period_late() -> None:
     """A linear ramp a(t) = j t: the line through two period means gives j t exactly."""
     jerk, dt, speed = 2.0, 0.01, 20.0
     estimate = LateralAcceleration()
-    estimate.reset()
+    assert estimate.update(None, speed, 0.0, 0.0, 0.0) == 0.0  # a run starts rolling straight
     before, reported = _state(speed, 0.0, 0.0), []
     for k in range(1, 6):  # straight heading, v_y(t) = j t^2 / 2
         vy = jerk * (k * dt) ** 2 / 2.0

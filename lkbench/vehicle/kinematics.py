@@ -56,16 +56,15 @@ class LateralAcceleration:
         self._mean = 0.0
         self._period = 0.0
 
-    def reset(self) -> float:
-        """Start a run; the a_y at reset [m/s^2] (0: the car rolls straight)."""
-        self._mean, self._period = 0.0, 0.0
-        return 0.0
-
-    def update(self, before: VehicleState, vx: float, vy: float, yaw: float, dt: float) -> float:
+    def update(self, before: VehicleState | None, vx: float, vy: float, yaw: float,
+               dt: float) -> float:
         """a_y [m/s^2] at the end of the period ``dt`` [s] that began at ``before`` and ended
-        with CG velocity (``vx``, ``vy``) [m/s] (vehicle axes) at ``yaw`` [rad]."""
+        with CG velocity (``vx``, ``vy``) [m/s] (vehicle axes) at ``yaw`` [rad]; ``before``
+        None starts a run (a reset: 0, the car rolls straight)."""
+        if before is None:
+            self._mean, self._period = 0.0, 0.0
+            return 0.0
         mean = period_lateral_acceleration(before, vx, vy, yaw, dt)
         previous, span = self._mean, dt + (self._period or dt)
         self._mean, self._period = mean, dt
         return mean + (mean - previous) * dt / span
-

@@ -556,7 +556,7 @@ class MultibodyPlant:
         c, s = math.cos(yaw), math.sin(yaw)
         vx_world, vy_world = vel[0] + v_rel[0], vel[1] + v_rel[1]
         vx, vy = c * vx_world + s * vy_world, -s * vx_world + c * vy_world
-        ay = self._ay.reset() if before is None else self._ay.update(before, vx, vy, yaw, dt)
+        ay = self._ay.update(before, vx, vy, yaw, dt)
         angles = _road_wheel_angles(d, self._chassis, self._knuckle_ids)
         extra = dict(zip(LOAD_KEYS, self.tires.fz.tolist(), strict=True))
         extra["steer_fl_rad"], extra["steer_fr_rad"] = angles

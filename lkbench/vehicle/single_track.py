@@ -80,7 +80,6 @@ class SingleTrackPlant:
         self._state = _State(0.0, 0.0, 0.0, 0.0, 0.0)
         self._speed = 0.0
         self._time = 0.0
-        self._delta = 0.0
         self._reported: VehicleState | None = None
         self._ay = LateralAcceleration()
         self._stable_step = max_step
@@ -112,12 +111,11 @@ class SingleTrackPlant:
         c, sn = math.cos(s.yaw), math.sin(s.yaw)
         return (u * c - s.v * sn, u * sn + s.v * c, s.r, ay - u * s.r, r_dot)
 
-    def _report(self, before: VehicleState | None, dt: float) -> VehicleState:
-        """The state now; a_y follows from the period ``dt`` [s] since ``before``
-        (``lkbench.vehicle.kinematics``; None: at reset)."""
+    def _report(self, delta: float, before: VehicleState | None, dt: float) -> VehicleState:
+        """The state now, road-wheel angle ``delta`` [rad] held; a_y follows from the
+        period ``dt`` [s] since ``before`` (``lkbench.vehicle.kinematics``; None: at reset)."""
         s = self._state
-        ay = (self._ay.reset() if before is None
-              else self._ay.update(before, self._speed, s.v, s.yaw, dt))
+        ay = self._ay.update(before, self._speed, s.v, s.yaw, dt)
         self._reported = VehicleState(
             time=self._time,
             x=s.x,
@@ -127,7 +125,7 @@ class SingleTrackPlant:
             vy=s.v,
             yaw_rate=s.r,
             ay=ay,
-            steer=self._delta,
+            steer=delta,
             extra={"friction_exceeded": float(abs(ay) > self.friction_limit)},
         )
         return self._reported
@@ -147,8 +145,7 @@ class SingleTrackPlant:
                 f"{speed:g} m/s, needs RK4 steps of {RK4_STABLE_STEP / fastest:.3g} s, shorter "
                 f"than {MIN_STEP_S:g} s: check the tire and mass data")
         self._stable_step = min(self.max_step, RK4_STABLE_STEP / fastest)
-        self._delta = 0.0
-        return self._report(None, 0.0)
+        return self._report(0.0, None, 0.0)
 
     def _fastest_mode(self) -> float:
         """Largest |eigenvalue| [1/s] of the linear lateral dynamics at the speed (the
@@ -166,8 +163,7 @@ class SingleTrackPlant:
         for _ in range(n):
             self._state = self._rk4(self._state, delta, h)
         self._time += dt
-        self._delta = delta
-        return self._report(self._reported, dt)
+        return self._report(delta, self._reported, dt)
 
     def _rk4(self, s: _State, delta: float, h: float) -> _State:
         def shifted(k: tuple[float, ...], f: float) -> _State:
