@@ -443,6 +443,9 @@ class MultibodyPlant:
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         self._check(start)
+        # mj_step leaves the body poses (xpos, xmat) at the start of its last step, one
+        # step behind qpos and qvel: the state is read from poses of the same instant
+        mujoco.mj_kinematics(m, d)
         self._state = self._read_state(self._state, dt)
         self.validate(self._state)
         return self._state
