@@ -23,7 +23,8 @@ its change against the reference, relative (%) and absolute. A metric passes whe
 default is within 0.5 % of the reference or within the metric's absolute floor
 (``FLOORS``, by unit) -- for a mean over noise seeds (Table 4) the floor is also its
 statistical resolution, two standard errors of the mean over the seeds; the seeds' spread
-itself (``*_sd``) is listed but not judged. The table lists every metric that does not
+itself (``*_sd``) is listed but not judged, and so is a metric reported rounded
+(``ROUNDED``), whose unrounded twin is judged. The table lists every metric that does not
 pass. Each setting's values are kept in its folder (``rows.json``): ``--rerun`` recomputes.
 
 ``--tolerances FILE`` writes the golden tolerances that ``lkbench check`` reads
@@ -64,6 +65,11 @@ road-wheel angle, a twentieth of a steering-wheel angle sensor's 0.1 deg; m: 5 m
 smaller sensor noise of the paper (+-0.01 m) and 1/700 of a lane; s: one control or sample
 period (times are read off at samples); pct: 0.01 percentage points."""
 SKIPPED_TABLES = ("design",)
+ROUNDED = {"delta_0_3g_deg": "delta_0_3g_fit_deg"}
+"""Metrics a standard reports rounded (FMVSS 126: delta at 0.3 g to 0.1 deg) -> their
+unrounded twin. A rounded value moves by a whole step when the error crosses a rounding
+boundary, and a Richardson limit of rounded values is uncertain by 1.5 steps, so it is
+shown, not judged: its twin is."""
 
 
 def floor_of(metric: str) -> float:
@@ -118,9 +124,10 @@ class Cell:
 
     @property
     def judged(self) -> bool:
-        """A seeds' spread (``*_sd``) and the seed count are shown, not judged."""
+        """A seeds' spread (``*_sd``), the seed count and a rounded metric (``ROUNDED``)
+        are shown, not judged."""
         metric = self.key[2]
-        return not (metric.endswith("_sd") or metric == "seeds")
+        return not (metric.endswith("_sd") or metric == "seeds" or metric in ROUNDED)
 
     @property
     def passes(self) -> bool:

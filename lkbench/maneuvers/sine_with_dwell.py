@@ -225,7 +225,8 @@ def run_sine_with_dwell(maneuver: Maneuver, model: ModelSpec, folder: Path) -> d
                 spec.steer_start_s, spec.sis_duration_s), spec.steer_start_s + spec.sis_duration_s)
             sis.to_csv(folder / f"{model.label}_sis_{direction}.csv", index=False)
             sis_angles.append(delta_at_03g(sis, spec.sis_fit_from_g, spec.sis_fit_to_g))
-    delta_03g = round(float(np.mean(sis_angles)), 1)  # FMVSS 126 S7.6: A to 0.1 deg
+    fitted = float(np.mean(sis_angles))
+    delta_03g = round(fitted, 1)  # FMVSS 126 S7.6: A to 0.1 deg
     if 1.5 * delta_03g < BOS_ANGLE_DEG:
         raise RunFailed(f"delta_0.3g = {delta_03g} deg: the series would start below the "
                         f"{BOS_ANGLE_DEG} deg that mark the beginning of steer")
@@ -233,7 +234,7 @@ def run_sine_with_dwell(maneuver: Maneuver, model: ModelSpec, folder: Path) -> d
                   else [f * delta_03g for f in spec.amplitude_factors])
     dwell_model = model.model_copy(update={
         "options": model.options | spec.dwell_plant_options.get(model.plant, {})})
-    summary: dict[str, Any] = {"delta_0_3g_deg": delta_03g}
+    summary: dict[str, Any] = {"delta_0_3g_deg": delta_03g, "delta_0_3g_fit_deg": fitted}
     largest: dict[str, pd.DataFrame] = {}
     duration = completion_of_steer(spec) + spec.after_steer_s
     steps = round(duration / spec.sample_time_s)
