@@ -322,12 +322,15 @@ class Shift:
         xi = float(grid[i])
         for _ in range(60):
             value, slope = g(xi)
+            if value == 0.0:
+                return xi
             if value > 0.0:
                 hi = xi
             else:
                 lo = xi
             candidate = xi - value / slope if slope > 0.0 else math.nan
-            nxt = candidate if lo < candidate < hi else 0.5 * (lo + hi)
+            # a converged Newton step lands on the bracket's end it just set: accept it
+            nxt = candidate if lo <= candidate <= hi else 0.5 * (lo + hi)
             if abs(nxt - xi) < 1e-12 * self.base_length:
                 return nxt
             xi = nxt
@@ -354,6 +357,10 @@ class Road:
         self._before = Line(1e6, back)
         self._after = Line(1e6, RoadPoint(end.s, end.x, end.y, end.heading, 0.0))
         self._starts = np.array([seg.start.s for seg in segments])
+        # every piece with its first and last station [m], the straight extensions included
+        self._pieces: tuple[tuple[Segment, float, float], ...] = tuple(
+            (seg, seg.start.s, seg.start.s + seg.length)
+            for seg in (self._before, *segments, self._after))
 
     def at(self, s: float) -> RoadPoint:
         """Centre-line point at arc length ``s`` [m]."""
@@ -375,10 +382,8 @@ class Road:
         """
         best: Projection | None = None
         best_key = (math.inf, math.inf)
-        pieces: tuple[Segment, ...] = (self._before, *self.segments, self._after)
-        for seg in pieces:
-            if window is not None and not (seg.start.s <= window[1]
-                                           and window[0] <= seg.start.s + seg.length):
+        for seg, first, last in self._pieces:
+            if window is not None and not (first <= window[1] and window[0] <= last):
                 continue
             candidate = seg.project(x, y, s_hint, window)
             distance = _distance(candidate, x, y)
