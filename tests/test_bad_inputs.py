@@ -11,13 +11,12 @@ from pathlib import Path
 
 import pytest
 
+from lkbench.vehicle.mjcf import vehicle_spec
+from lkbench.vehicle.vehicle_file import VehicleFile
+
 REPO = Path(__file__).resolve().parents[1]
 GOOD_SCENARIO = (REPO / "scenarios" / "lane_change.toml").read_text()
 GOOD_DLC = (REPO / "scenarios" / "iso3888_1.toml").read_text()
-GOOD_VEHICLE = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text().replace(
-    'tir = "sedan_215_55R17.tir"', f'tir = "{REPO / "vehicle_mjcf" / "sedan_215_55R17.tir"}"')
-"""The shipped vehicle file, its tire file named absolutely (copies go elsewhere)."""
-GOOD_MJCF = (REPO / "vehicle_mjcf" / "sedan.xml").read_text()
 SWEEP = """
 name = "bad_input_sweep"
 scenario = "circle_300"
@@ -36,6 +35,24 @@ def replaced(text: str, old: str, new: str) -> str:
     the test, not a passing case."""
     assert old in text, old
     return text.replace(old, new)
+
+
+NAMED_FILES = ("sedan_215_55R17.tir", "scene.xml", "sedan_chassis.toml",
+               "sedan_front_suspension.toml", "sedan_rear_suspension.toml",
+               "sedan_steering.toml")
+"""The files the shipped vehicle file names (relative to itself)."""
+GOOD_VEHICLE = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text()
+for _name in NAMED_FILES:
+    GOOD_VEHICLE = replaced(GOOD_VEHICLE, f'"{_name}"', f'"{REPO / "vehicle_mjcf" / _name}"')
+"""The shipped vehicle file, its tire, scene and subsystem files named absolutely (copies
+go elsewhere)."""
+GOOD_MJCF = vehicle_spec(VehicleFile()).to_xml()
+"""The shipped car as one complete MJCF, as a user's own (the scene with the car in it)."""
+GOOD_MJCF_VEHICLE = re.sub(
+    r'scene = "[^"]*"\n\n\[subsystems\]\n(?:[a-z_]+ = "[^"]*"\n)+', 'mjcf = "sedan.xml"\n',
+    GOOD_VEHICLE)
+"""The shipped vehicle file for a complete MJCF ``sedan.xml`` instead of its subsystems."""
+assert 'mjcf = "sedan.xml"' in GOOD_MJCF_VEHICLE and "\n[subsystems]" not in GOOD_MJCF_VEHICLE
 
 
 def assert_clean_failure(result, message: str, out: Path) -> None:
@@ -150,10 +167,21 @@ VEHICLE_FILES = [
     ("NaN friction", re.sub(r"friction_scale = [0-9.]+", "friction_scale = nan",
                             GOOD_VEHICLE), None,
      "tire.friction_scale: must be a finite number"),
-    ("missing MJCF file", GOOD_VEHICLE.replace('mjcf = "sedan.xml"', 'mjcf = "absent.xml"'),
+    ("MJCF and subsystems", 'mjcf = "sedan.xml"\n' + GOOD_VEHICLE, None,
+     "vehicle.toml: mjcf: give either mjcf (a complete MJCF) or [subsystems] and scene"),
+    ("no scene", re.sub(r'scene = "[^"]*"', "", GOOD_VEHICLE), None,
+     "vehicle.toml: scene: required key is missing (or give mjcf, a complete MJCF)"),
+    ("missing subsystem file", re.sub(r'chassis = "[^"]*"', 'chassis = "absent.toml"',
+                                      GOOD_VEHICLE), None,
+     "vehicle.toml: subsystems.chassis: "),
+    ("unknown subsystem",
+     GOOD_VEHICLE.replace("[subsystems]\n", '[subsystems]\nengine = "v8.toml"\n'), None,
+     "vehicle.toml: subsystems.engine: unknown key"),
+    ("missing MJCF file", GOOD_MJCF_VEHICLE.replace('mjcf = "sedan.xml"', 'mjcf = "absent.xml"'),
      None, "absent.xml"),
-    ("malformed MJCF", GOOD_VEHICLE, "<mujoco><worldbody><body>", "model.xml: XML parse error"),
-    ("negative body mass in MJCF", GOOD_VEHICLE,
+    ("malformed MJCF", GOOD_MJCF_VEHICLE, "<mujoco><worldbody><body>",
+     "model.xml: XML parse error"),
+    ("negative body mass in MJCF", GOOD_MJCF_VEHICLE,
      re.sub(r'mass="[0-9.]+"', 'mass="-5"', GOOD_MJCF, count=1),
      "model.xml: Error: mass and inertia of moving bodies must be larger than mjMINVAL"),
 ]

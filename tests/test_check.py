@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from lkbench.control import weights
+from tests.test_bad_inputs import GOOD_VEHICLE
 
 REPO = Path(__file__).resolve().parents[1]
 CHECK = ("check", "--only", "table1", "--workers", "1")  # in-process: sees monkeypatches
@@ -27,14 +28,9 @@ def test_check_passes_on_another_linear_algebra_path(cli):
 
 
 def test_check_fails_when_a_vehicle_parameter_moves(cli, tmp_path):
-    vehicle = (REPO / "vehicle_mjcf" / "vehicle.toml").read_text()
-    assert "lky_front = 0.5819714061376149 " in vehicle
-    changed = vehicle.replace("lky_front = 0.5819714061376149 ",
-                              "lky_front = 0.5877911201989910 ")  # +1 %
-    changed = changed.replace('mjcf = "sedan.xml"',
-                              f'mjcf = "{REPO / "vehicle_mjcf" / "sedan.xml"}"')
-    changed = changed.replace('tir = "sedan_215_55R17.tir"',
-                              f'tir = "{REPO / "vehicle_mjcf" / "sedan_215_55R17.tir"}"')
+    assert "lky_front = 0.5819713851172159 " in GOOD_VEHICLE
+    changed = GOOD_VEHICLE.replace("lky_front = 0.5819713851172159 ",
+                                   "lky_front = 0.5877910989683881 ")  # +1 %
     path = tmp_path / "vehicle.toml"
     path.write_text(changed)
     result = cli(*CHECK, "--set", f'vehicle_file="{path}"')

@@ -56,7 +56,9 @@ def test_resolved_config_keeps_a_relative_vehicle_file_reachable(cli, tmp_path):
         "name": "short", "duration_s": 2.0,
         "vehicle_file": str(Path("..") / "vehicle" / "vehicle.toml")}
     (tmp_path / "vehicle").mkdir()
-    for name in ("vehicle.toml", "sedan.xml", "sedan_215_55R17.tir"):
+    for name in ("vehicle.toml", "scene.xml", "sedan_215_55R17.tir", "sedan_chassis.toml",
+                 "sedan_front_suspension.toml", "sedan_rear_suspension.toml",
+                 "sedan_steering.toml"):
         (tmp_path / "vehicle" / name).write_text((vehicle_dir / name).read_text())
     scenario.write_text(tomli_w.dumps(data))
     first = cli("run", str(scenario), "-c", "cubic", "--plant", "single_track", "--json",

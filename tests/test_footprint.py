@@ -1,40 +1,31 @@
-"""The vehicle's plan-view footprint against the MJCF numbers and a synthetic model."""
+"""The vehicle's plan-view footprint against the subsystem files' numbers and a synthetic
+model."""
 
 import math
-import xml.etree.ElementTree as ET
 
 import mujoco
-import numpy as np
 import pytest
 
 from lkbench.vehicle.footprint import load_footprint, vehicle_footprint
 from lkbench.vehicle.mjcf import build_model, lumped_inertia
-from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, VEHICLE_DIR, Perturbation
+from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
 
 
-def _body_position(root, name):
-    """Design position of a body: the sum of the pos attributes up its parent chain."""
-    parents = {child: parent for parent in root.iter() for child in parent}
-    node, total = root.find(f".//body[@name='{name}']"), np.zeros(3)
-    while node is not None and node.tag == "body":
-        total += np.array([float(v) for v in node.get("pos", "0 0 0").split()])
-        node = parents.get(node)
-    return total
-
-
 def test_sedan_footprint_is_the_body_box_or_the_wheel_outer_faces():
-    root = ET.parse(VEHICLE_DIR / "sedan.xml").getroot()
-    box = root.find(".//body[@name='chassis']/geom[@type='box']")
-    bx, by, _ = (float(v) for v in box.get("pos").split())
-    hx, hy, _ = (float(v) for v in box.get("size").split())
-    radius, half_width = (float(v) for v in root.find(".//default[@class='tire']/geom")
-                          .get("size").split())
-    wheels = [_body_position(root, w) for w in ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")]
-    left = max(by + hy, *(w[1] + half_width for w in wheels))
-    right = min(by - hy, *(w[1] - half_width for w in wheels))
-    front = max(bx + hx, *(w[0] + radius for w in wheels))
-    rear = min(bx - hx, *(w[0] - radius for w in wheels))
+    """From the subsystem files: the chassis box, the wheel centres of the left hardpoints
+    and their mirror images, the .tir's radius and the wheels' drawn width."""
+    vehicle = VehicleFile(DEFAULT_VEHICLE_FILE)
+    data = vehicle.subsystems
+    (bx, by, _), (hx, hy, _) = data.chassis.box.centre_m, data.chassis.box.half_size_m
+    radius = vehicle.tir.unloaded_radius
+    axles = (data.front_suspension, data.rear_suspension)
+    wheels = [(a.hardpoints.wheel_centre[0], side * a.hardpoints.wheel_centre[1],
+               a.wheel.width_m / 2.0) for a in axles for side in (1, -1)]
+    left = max(by + hy, *(y + half for _, y, half in wheels))
+    right = min(by - hy, *(y - half for _, y, half in wheels))
+    front = max(bx + hx, *(x + radius for x, _, _ in wheels))
+    rear = min(bx - hx, *(x - radius for x, _, _ in wheels))
     fp = load_footprint()
     assert fp.width == pytest.approx(left - right, abs=1e-9)
     assert fp.width == pytest.approx(1.78, abs=1e-9)  # the wheels stick out past the body

@@ -9,13 +9,20 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lkbench.validation import MAX_FILE_BYTES
-from tests.test_bad_inputs import GOOD_MJCF, GOOD_SCENARIO, GOOD_VEHICLE, assert_clean_failure
+from tests.test_bad_inputs import (
+    GOOD_MJCF,
+    GOOD_MJCF_VEHICLE,
+    GOOD_SCENARIO,
+    GOOD_VEHICLE,
+    assert_clean_failure,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 LANE_STEP = REPO / "tests" / "lane_step_20m.toml"
@@ -49,7 +56,6 @@ def test_non_utf8_files_are_one_line(cli, tmp_path):
                          f"{sweep}: not UTF-8 text (byte 0xff at offset 0)", tmp_path / "out")
     vehicle = tmp_path / "vehicle.toml"
     vehicle.write_bytes(GOOD_VEHICLE.replace("Mid-size", "Mid-size \xe9").encode("latin-1"))
-    (tmp_path / "sedan.xml").write_text(GOOD_MJCF)
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
                              "--set", f'vehicle_file="{vehicle}"', "--out", str(tmp_path / "out")),
                          f"{vehicle}: not UTF-8 text", tmp_path / "out")
@@ -107,7 +113,7 @@ def test_a_device_or_folder_as_a_file_is_one_line(cli, tmp_path, name, message):
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "multibody",
                              "--set", f'vehicle_file="{path}"', "--out", str(out)), message, out)
     vehicle = tmp_path / "vehicle.toml"
-    vehicle.write_text(GOOD_VEHICLE.replace('mjcf = "sedan.xml"', f'mjcf = "{path}"'))
+    vehicle.write_text(GOOD_MJCF_VEHICLE.replace('mjcf = "sedan.xml"', f'mjcf = "{path}"'))
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
                              "--set", f'vehicle_file="{vehicle}"', "--out", str(out)),
                          f"{vehicle}: mjcf: {path}: {message}", out)
@@ -134,7 +140,7 @@ def test_a_file_larger_than_the_bound_is_refused_unread(cli, tmp_path):
 def _with_mjcf(tmp_path: Path, mjcf: str) -> Path:
     (tmp_path / "model.xml").write_text(mjcf)
     vehicle = tmp_path / "vehicle.toml"
-    vehicle.write_text(GOOD_VEHICLE.replace('mjcf = "sedan.xml"', 'mjcf = "model.xml"'))
+    vehicle.write_text(GOOD_MJCF_VEHICLE.replace('mjcf = "sedan.xml"', 'mjcf = "model.xml"'))
     return vehicle
 
 
@@ -174,8 +180,8 @@ def test_an_mjcf_without_the_elements_lkbench_reads_is_one_line(cli, tmp_path, m
 
 
 def test_a_chassis_that_is_not_free_is_one_line(cli, tmp_path):
-    mjcf = GOOD_MJCF.replace('<freejoint name="chassis"/>',
-                             '<joint name="chassis" type="slide" axis="1 0 0"/>')
+    mjcf = re.sub(r'<joint name="chassis"[^>]*type="free"/>',
+                  '<joint name="chassis" type="slide" axis="1 0 0"/>', GOOD_MJCF)
     assert mjcf != GOOD_MJCF
     vehicle = _with_mjcf(tmp_path, mjcf)
     result = cli("run", "lane_change", "-c", "cubic", "--plant", "multibody",

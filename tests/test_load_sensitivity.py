@@ -2,14 +2,13 @@
 understeer gradient answers a stiffer front stabilizer and a load moved rearward as the
 tire's K_y(F_z) says.
 
-The vehicle variants are copies of the shipped files with one MJCF value changed: the
-front stabilizer's tendon stiffness, or the chassis CG's x position.
+The vehicle variants are copies of the shipped files with one key changed: the front
+stabilizer's stiffness, or the chassis CG's x position.
 """
 
 from __future__ import annotations
 
 import math
-import re
 import shutil
 from pathlib import Path
 from typing import Any
@@ -24,22 +23,20 @@ from lkbench.vehicle.mjcf import build_model, lumped_inertia
 from lkbench.vehicle.params import GRAVITY
 from lkbench.vehicle.vehicle_file import VEHICLE_DIR, VehicleFile
 
-STABILIZER = re.compile(r'(<fixed name="stabilizer_front" stiffness=")([0-9.]+)"')
-CHASSIS_CG = re.compile(r'(<inertial pos=")(-?[0-9.]+)( 0 0.5789" mass="1378")')
-
 
 def _variant(folder: Path, stabilizer_scale: float = 1.0, cg_shift_m: float = 0.0) -> Path:
     """The shipped vehicle with the front stabilizer stiffness scaled and the chassis CG
-    moved along x [m]."""
+    moved along x [m] (one key of a subsystem file each)."""
     folder.mkdir(parents=True, exist_ok=True)
-    xml = (VEHICLE_DIR / "sedan.xml").read_text()
-    xml, n = STABILIZER.subn(lambda m: f'{m[1]}{float(m[2]) * stabilizer_scale:g}"', xml)
-    assert n == 1
-    xml, n = CHASSIS_CG.subn(lambda m: f"{m[1]}{float(m[2]) + cg_shift_m:g}{m[3]}", xml)
-    assert n == 1
-    (folder / "sedan.xml").write_text(xml)
-    for name in ("vehicle.toml", "sedan_215_55R17.tir"):
-        shutil.copy(VEHICLE_DIR / name, folder)
+    for path in VEHICLE_DIR.iterdir():
+        if path.suffix in (".toml", ".tir", ".xml"):
+            shutil.copy(path, folder)
+    front = read_toml(folder / "sedan_front_suspension.toml")
+    front["stabilizer"]["stiffness_n_m_rad"] *= stabilizer_scale
+    (folder / "sedan_front_suspension.toml").write_text(tomli_w.dumps(front))
+    chassis = read_toml(folder / "sedan_chassis.toml")
+    chassis["body"]["cg_m"][0] += cg_shift_m
+    (folder / "sedan_chassis.toml").write_text(tomli_w.dumps(chassis))
     return folder / "vehicle.toml"
 
 

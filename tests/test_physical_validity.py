@@ -40,12 +40,11 @@ from tests.test_bad_inputs import GOOD_VEHICLE, assert_clean_failure
 REPO = Path(__file__).resolve().parents[1]
 LANE_STEP = str(REPO / "tests" / "lane_step_20m.toml")
 """The lane change as a step of the reference with L = 20 m: lqr asks for 1.17 g there."""
-SEDAN = REPO / "vehicle_mjcf" / "sedan.xml"
 
 
 def vehicle_file(tmp_path: Path, **changes: float) -> Path:
     """The shipped vehicle file with some ``key = value`` lines changed."""
-    text = GOOD_VEHICLE.replace('mjcf = "sedan.xml"', f'mjcf = "{SEDAN}"')
+    text = GOOD_VEHICLE
     for key, value in changes.items():
         text, count = re.subn(rf"^{key} = [^\s#]+", f"{key} = {value}", text, flags=re.M)
         assert count == 1, key
@@ -397,7 +396,7 @@ def test_a_speed_loop_too_fast_for_the_control_period_is_refused(cli, tmp_path):
 
 
 def test_a_vehicle_file_without_the_new_tables_is_one_line(cli, tmp_path):
-    text = GOOD_VEHICLE.replace('mjcf = "sedan.xml"', f'mjcf = "{SEDAN}"')
+    text = GOOD_VEHICLE
     path = tmp_path / "old.toml"
     path.write_text(re.sub(r"\[powertrain\][^\[]*", "", text))
     out = tmp_path / "out"

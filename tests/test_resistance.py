@@ -24,7 +24,7 @@ from lkbench.vehicle.multibody import BRAKES, TRAVEL_KEYS, MultibodyOptions, Mul
 from lkbench.vehicle.params import GRAVITY, Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
 from tests.test_bad_inputs import GOOD_VEHICLE, assert_clean_failure
-from tests.test_physical_validity import SEDAN, vehicle_file
+from tests.test_physical_validity import vehicle_file
 
 F_R, DRAG = 0.012, 0.5 * 1.225 * 0.30 * 2.2
 """The shipped vehicle file's f_r and rho C_d A / 2 [kg/m], by hand."""
@@ -229,8 +229,7 @@ def test_the_stops_hold_the_wheels_in_a_hard_turn(tmp_path: Path) -> None:
 def test_bad_values_of_the_new_tables_are_one_line(cli, tmp_path, old, new, message):
     assert old in GOOD_VEHICLE
     path = tmp_path / "vehicle.toml"
-    path.write_text(GOOD_VEHICLE.replace('mjcf = "sedan.xml"', f'mjcf = "{SEDAN}"')
-                    .replace(old, new))
+    path.write_text(GOOD_VEHICLE.replace(old, new))
     out = tmp_path / "out"
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "multibody",
                              "--set", f'vehicle_file="{path}"', "--out", str(out)),
@@ -241,8 +240,7 @@ def test_a_vehicle_file_without_the_brake_table_is_one_line(cli, tmp_path):
     path = tmp_path / "old.toml"
     table = "[brake]\nmax_brake_torque_n_m = 6000.0\nfront_share = 0.70\n"
     assert table in GOOD_VEHICLE
-    path.write_text(GOOD_VEHICLE.replace('mjcf = "sedan.xml"', f'mjcf = "{SEDAN}"')
-                    .replace(table, ""))
+    path.write_text(GOOD_VEHICLE.replace(table, ""))
     out = tmp_path / "out"
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
                              "--set", f'vehicle_file="{path}"', "--out", str(out)),

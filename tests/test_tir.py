@@ -36,7 +36,8 @@ from lkbench.vehicle.mjcf import build_model
 from lkbench.vehicle.multibody import MultibodyOptions, MultibodyPlant
 from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.tir import TirFile, read_tir
-from lkbench.vehicle.vehicle_file import DEFAULT_VEHICLE_FILE, VEHICLE_DIR, VehicleFile
+from lkbench.vehicle.vehicle_file import VEHICLE_DIR, VehicleFile
+from tests.test_bad_inputs import GOOD_VEHICLE, REPO
 
 TIR = VEHICLE_DIR / "sedan_215_55R17.tir"
 SHIPPED = read_tir(TIR)
@@ -341,7 +342,7 @@ GOOD = TIR.read_text()
 
 
 @pytest.mark.parametrize(("change", "key", "message"), [
-    (("PKY1                     = -23.615123583036006", "PKY1 = 23.6"), "PKY1",
+    (("PKY1                     = -23.615124162362974", "PKY1 = 23.6"), "PKY1",
      "must be negative"),
     (("PDY1                     = 1.00", "PDY1 = one"), "PDY1", "not a number: 'one'"),
     (("FNOMIN                   = 4000.0", ""), "FNOMIN", "missing in [VERTICAL]"),
@@ -364,8 +365,8 @@ def test_bad_tir_is_one_line_naming_file_and_key(tmp_path: Path, change, key, me
 
 
 def test_missing_tir_names_the_vehicle_file_key(cli, tmp_path: Path) -> None:
-    vehicle = DEFAULT_VEHICLE_FILE.read_text().replace('mjcf = "sedan.xml"',
-                                                       f'mjcf = "{VEHICLE_DIR / "sedan.xml"}"')
+    vehicle = GOOD_VEHICLE.replace(f'"{REPO / "vehicle_mjcf" / "sedan_215_55R17.tir"}"',
+                                   '"sedan_215_55R17.tir"')
     path = tmp_path / "vehicle.toml"
     path.write_text(vehicle)  # the .tir is named relative to the vehicle file: not here
     result = cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",

@@ -1,8 +1,9 @@
-"""The multi-body vehicle: MJCF + parameter file -> compiled MuJoCo model, and the
-lumped rigid-body parameters derived from it.
+"""The multi-body vehicle: vehicle file -> compiled MuJoCo model, and the lumped
+rigid-body parameters derived from it.
 
-``build_model`` loads ``sedan.xml`` into an ``MjSpec``, sets every bushing joint from the
-``[bushing]`` table, adds a brake on every wheel, the bump and rebound stops of the
+``build_model`` makes the vehicle's ``MjSpec`` -- the scene with the car of its subsystem
+files written into it (``assembly.add_vehicle``), or the vehicle file's complete MJCF --
+adds a brake on every wheel, the bump and rebound stops of the
 ``[suspension]`` table, the tire element (``tire.py``, parameters from the ``.tir`` file
 at the static loads, ``tire_params``, with the rolling resistance of ``[resistance]``), the
 drag at the centre of pressure (``resistance.py``) and optionally a point mass on the
@@ -14,23 +15,17 @@ CG height used by the single-track model.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from lkbench.errors import LkbenchError
-from lkbench.vehicle import resistance, tire
+from lkbench.vehicle import assembly, resistance, tire
 from lkbench.vehicle.vehicle_file import VehicleFile
 
 WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
 """Wheel bodies, in the order of every per-wheel array."""
-BUSHING_CLASSES = {
-    "bush_tx": "x", "bush_ty": "y", "bush_tz": "z",
-    "bush_rx": "rx", "bush_ry": "ry", "bush_rz": "rz",
-}  # fmt: skip
-"""MJCF default class of each bushing joint -> axis name in the [bushing] table."""
-A_ARMS = ("lower_arm_fl", "lower_arm_fr", "upper_arm_fl", "upper_arm_fr")
-"""Bodies mounted by a pair of bushings (see the [bushing] table)."""
 REQUIRED_NAMES = {
     mujoco.mjtObj.mjOBJ_BODY: ("chassis", "rear_axle", "knuckle_fl", "knuckle_fr", *WHEELS),
     mujoco.mjtObj.mjOBJ_JOINT: ("chassis", "rear_axle", *(f"{w}_spin" for w in WHEELS)),
@@ -122,24 +117,28 @@ def tire_params(
     return [front, front, rear, rear]
 
 
-def _mjcf_error(vehicle: VehicleFile, exc: Exception) -> LkbenchError:
+def _mjcf_error(path: Path, exc: Exception) -> LkbenchError:
     """MuJoCo's multi-line parse/compile message as one line naming the file."""
     message = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
-    return LkbenchError(f"{vehicle.mjcf_path}: {message}")
+    return LkbenchError(f"{path}: {message}")
+
+
+def vehicle_spec(vehicle: VehicleFile) -> mujoco.MjSpec:
+    """The vehicle as the MJCF describes it, before lkbench's additions: the scene with the
+    car of the subsystem files in it, or the vehicle file's complete MJCF."""
+    path = vehicle.scene_path or vehicle.mjcf_path
+    assert path is not None
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:
+        raise _mjcf_error(path, exc) from None
+    if vehicle.subsystems is not None:
+        assembly.add_vehicle(spec, vehicle.subsystems, vehicle.tir)
+    return spec
 
 
 def _base_spec(vehicle: VehicleFile) -> mujoco.MjSpec:
-    try:
-        spec = mujoco.MjSpec.from_file(str(vehicle.mjcf_path))
-    except ValueError as exc:
-        raise _mjcf_error(vehicle, exc) from None
-    bushing = vehicle.spec.bushing
-    for joint in spec.joints:
-        axis = BUSHING_CLASSES.get(joint.classname.name)
-        if axis is not None:
-            a_arm = joint.parent.name in A_ARMS
-            joint.stiffness = [bushing.stiffness(axis, a_arm), 0.0, 0.0]
-            joint.damping = [bushing.damping(axis, a_arm), 0.0, 0.0]
+    spec = vehicle_spec(vehicle)
     design = _compile(spec, vehicle)
     _check_names(design, vehicle)
     _add_brakes(spec)
@@ -154,7 +153,7 @@ def _compile(spec: mujoco.MjSpec, vehicle: VehicleFile) -> mujoco.MjModel:
     try:
         return spec.compile()
     except ValueError as exc:
-        raise _mjcf_error(vehicle, exc) from None
+        raise _mjcf_error(vehicle.model_path, exc) from None
 
 
 def _add_brakes(spec: mujoco.MjSpec) -> None:
@@ -203,11 +202,12 @@ def _check_names(model: mujoco.MjModel, vehicle: VehicleFile) -> None:
         missing = [n for n in names if mujoco.mj_name2id(model, kind, n) < 0]
         if missing:
             what = str(kind).split("_")[-1].lower()
-            raise LkbenchError(f"{vehicle.mjcf_path}: no {what} named {', '.join(missing)} "
-                               "(lkbench needs the elements of the sedan.xml layout)")
+            raise LkbenchError(f"{vehicle.model_path}: no {what} named {', '.join(missing)} "
+                               "(lkbench needs the elements of the sedan's layout, "
+                               "docs/model.md)")
     for name in FREE_JOINTS:
         if model.jnt_type[model.joint(name).id] != mujoco.mjtJoint.mjJNT_FREE:
-            raise LkbenchError(f"{vehicle.mjcf_path}: joint {name} is not a free joint")
+            raise LkbenchError(f"{vehicle.model_path}: joint {name} is not a free joint")
 
 
 def lumped_inertia(model: mujoco.MjModel) -> LumpedInertia:

@@ -599,7 +599,7 @@ def _options(context: PlantContext) -> MultibodyOptions:
     if step > limit:
         raise ConfigError(context.source, key, f"must be at most {limit:g} s, half the "
                           f"stiffest constraint time constant (solref) of "
-                          f"{vehicle.mjcf_path.name}: beyond it MuJoCo softens the "
+                          f"{vehicle.model_path.name}: beyond it MuJoCo softens the "
                           f"constraints and the car does not hold together (got {step:g})")
     if vehicle.spec.tire.relaxation and step > RELAXATION_TIMESTEP_S:
         raise ConfigError(context.source, key, f"must be at most {RELAXATION_TIMESTEP_S:g} s "

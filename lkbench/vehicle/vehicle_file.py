@@ -1,19 +1,23 @@
 """Schema and loading of the vehicle parameter file (``vehicle_mjcf/vehicle.toml``).
 
-The file holds what the MJCF does not: tire, steering and bushing data, the name of the
-MJCF file (relative to the parameter file) that holds topology, hardpoints, masses and
-inertias, and the name of the tire property file (``.tir``, ``lkbench.vehicle.tir``).
+The file names the car's subsystem files (``[subsystems]``, ``lkbench.vehicle.subsystems``:
+hardpoints, masses, inertias, springs, dampers, bushings) and the scene they are built
+into, or instead a complete MJCF (``mjcf``); and it holds what lkbench adds to either:
+the tire property file (``.tir``, ``lkbench.vehicle.tir``) and its axle factors, the
+steering gear, drive and brake limits, road load and suspension stops. File names are
+relative to the vehicle file.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from lkbench.data import default_vehicle_file, vehicle_dir
 from lkbench.errors import ConfigError
 from lkbench.validation import StrictModel, read_bytes, read_toml, validate
+from lkbench.vehicle.subsystems import SubsystemFiles, Subsystems, load_subsystems
 from lkbench.vehicle.tir import TirFile, read_tir
 
 VEHICLE_DIR = vehicle_dir()
@@ -104,73 +108,60 @@ class SuspensionSchema(StrictModel):
     this fails the run (the model has nothing for a solid stop)."""
 
 
-class BushingSchema(StrictModel):
-    """Six stiffnesses and six dampings of one bushing, in the bushing frame, and the
-    spacing [m] of the two bushings of an A-arm mount."""
-
-    a_arm_spacing_m: float = Field(ge=0)
-
-    stiffness_x_n_m: float = Field(gt=0)
-    stiffness_y_n_m: float = Field(gt=0)
-    stiffness_z_n_m: float = Field(gt=0)
-    stiffness_rx_n_m_rad: float = Field(gt=0)
-    stiffness_ry_n_m_rad: float = Field(gt=0)
-    stiffness_rz_n_m_rad: float = Field(gt=0)
-    damping_x_n_s_m: float = Field(ge=0)
-    damping_y_n_s_m: float = Field(ge=0)
-    damping_z_n_s_m: float = Field(ge=0)
-    damping_rx_n_m_s_rad: float = Field(ge=0)
-    damping_ry_n_m_s_rad: float = Field(ge=0)
-    damping_rz_n_m_s_rad: float = Field(ge=0)
-
-    def stiffness(self, axis: str, a_arm: bool = False) -> float:
-        """Stiffness along/about bushing ``axis`` (x, y, z, rx, ry, rz) [N/m, N m/rad].
-
-        ``a_arm``: of the lumped pair of an A-arm mount.
-        """
-        return self._value("stiffness", axis, a_arm)
-
-    def damping(self, axis: str, a_arm: bool = False) -> float:
-        """Damping along/about ``axis`` [N s/m, N m s/rad], as :meth:`stiffness`."""
-        return self._value("damping", axis, a_arm)
-
-    def _value(self, kind: str, axis: str, a_arm: bool) -> float:
-        def one(name: str) -> float:
-            unit = {"stiffness": ("n_m", "n_m_rad"), "damping": ("n_s_m", "n_m_s_rad")}[kind]
-            return getattr(self, f"{kind}_{name}_{unit[len(name) - 1]}")
-
-        if not a_arm:
-            return one(axis)
-        # two bushings at +-s/2 on the x axis: a rotation about y (z) by phi displaces
-        # them by -+ s/2 phi along z (y)
-        lever = {"ry": "z", "rz": "y"}.get(axis)
-        arm = 2.0 * one(lever) * (self.a_arm_spacing_m / 2.0) ** 2 if lever else 0.0
-        return 2.0 * one(axis) + arm
-
-
 class VehicleFileSchema(StrictModel):
-    """Schema of ``vehicle_mjcf/vehicle.toml``."""
+    """Schema of ``vehicle_mjcf/vehicle.toml``: the car either from ``[subsystems]`` built
+    into ``scene``, or from ``mjcf``, a complete MJCF of the user's (docs/vehicle.md)."""
 
-    mjcf: str = Field(min_length=1)
+    mjcf: str | None = Field(default=None, min_length=1)
+    scene: str | None = Field(default=None, min_length=1)
+    subsystems: SubsystemFiles | None = None
     tire: TireSchema
     steering: SteeringSchema
     powertrain: PowertrainSchema
     brake: BrakeSchema
     resistance: ResistanceSchema
     suspension: SuspensionSchema
-    bushing: BushingSchema
+
+    @model_validator(mode="after")
+    def _one_model(self) -> VehicleFileSchema:
+        if self.mjcf is not None and (self.subsystems is not None or self.scene is not None):
+            raise ValueError("mjcf: give either mjcf (a complete MJCF) or [subsystems] and "
+                             "scene, not both")
+        if self.mjcf is None and (self.subsystems is None or self.scene is None):
+            missing = "subsystems" if self.subsystems is None else "scene"
+            raise ValueError(f"{missing}: required key is missing (or give mjcf, a complete "
+                             "MJCF)")
+        return self
 
 
 class VehicleFile:
-    """A validated vehicle parameter file, the MJCF and the tire file it names."""
+    """A validated vehicle parameter file, with the subsystem files and scene or the MJCF
+    it names, and its tire file.
+
+    ``model_path`` is the file a MuJoCo message about the model names: the MJCF, or the
+    vehicle file itself for a car built from subsystems.
+    """
 
     def __init__(self, path: Path = DEFAULT_VEHICLE_FILE) -> None:
         self.path = path
         self.spec = validate(VehicleFileSchema, read_toml(path), str(path))
-        self.mjcf_path = path.parent / self.spec.mjcf
-        if b"<!DOCTYPE" in read_bytes(self.mjcf_path, str(path), "mjcf"):
-            # MuJoCo's parser skips a DTD: its entities would stay unexpanded text
-            raise ConfigError(str(path), "mjcf", f"{self.mjcf_path}: has a <!DOCTYPE> (XML "
-                              "entities are not accepted)")
+        self.subsystems: Subsystems | None = None
+        self.scene_path: Path | None = None
+        self.mjcf_path: Path | None = None
+        if self.spec.mjcf is not None:
+            self.mjcf_path = self._xml(self.spec.mjcf, "mjcf")
+        else:
+            assert self.spec.subsystems is not None and self.spec.scene is not None
+            self.scene_path = self._xml(self.spec.scene, "scene")
+            self.subsystems = load_subsystems(self.spec.subsystems, path.parent, str(path))
+        self.model_path = self.mjcf_path or path
         self.tir_path = path.parent / self.spec.tire.tir
         self.tir: TirFile = read_tir(self.tir_path, str(path), "tire.tir")
+
+    def _xml(self, name: str, key: str) -> Path:
+        xml = self.path.parent / name
+        if b"<!DOCTYPE" in read_bytes(xml, str(self.path), key):
+            # MuJoCo's parser skips a DTD: its entities would stay unexpanded text
+            raise ConfigError(str(self.path), key, f"{xml}: has a <!DOCTYPE> (XML "
+                              "entities are not accepted)")
+        return xml
