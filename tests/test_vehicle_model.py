@@ -11,7 +11,7 @@ from lkbench.vehicle.params import Perturbation, load_vehicle_params
 from lkbench.vehicle.vehicle_file import VehicleFile
 
 # (mass [kg], x, y, z of the body CG in the design position [m], own I_zz [kg m^2]),
-# read off sedan.xml by hand
+# read off the subsystem files (vehicle_mjcf/sedan_*.toml) by hand
 PARTS = [
     (1378.0, -1.1515, 0.0, 0.5789, 2180.0),  # chassis
     *[(4.0, 0.0, s * 0.535, 0.16, 0.14) for s in (1, -1)],  # lower arms

@@ -94,7 +94,7 @@ def _point(data: mujoco.MjData, model: mujoco.MjModel, kind: str, name: str) -> 
         return data.xpos[model.body(name).id].copy()
     except KeyError:
         raise LkbenchError(f"commonroad_mb plant: the vehicle has no {kind} {name!r} (the "
-                           "mapping reads the hardpoints of the sedan.xml layout)") from None
+                           "mapping reads the hardpoints of the sedan's layout)") from None
 
 
 def _tendon(model: mujoco.MjModel, name: str, attribute: str) -> float:
