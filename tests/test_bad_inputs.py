@@ -174,6 +174,8 @@ VEHICLE_FILES = [
     ("missing subsystem file", re.sub(r'chassis = "[^"]*"', 'chassis = "absent.toml"',
                                       GOOD_VEHICLE), None,
      "vehicle.toml: subsystems.chassis: "),
+    ("the former bushing table", GOOD_VEHICLE + "\n[bushing]\nstiffness_x_n_m = 5.0e5\n", None,
+     "vehicle.toml: bushing: the bushings are in the [bushing] tables of the suspension"),
     ("unknown subsystem",
      GOOD_VEHICLE.replace("[subsystems]\n", '[subsystems]\nengine = "v8.toml"\n'), None,
      "vehicle.toml: subsystems.engine: unknown key"),

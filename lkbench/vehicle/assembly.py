@@ -79,7 +79,7 @@ def _classes(spec: mujoco.MjSpec, subsystems: Subsystems, tir: TirFile) -> None:
     root.site.size = [SITE_SIZE_M, *root.site.size[1:]]
     root.site.rgba = SITE_RGBA
     root.equality.solref = LOOP_SOLREF
-    root.equality.solimp = [*LOOP_SOLIMP, 0.5, 2.0]
+    root.equality.solimp = [*LOOP_SOLIMP, *root.equality.solimp[len(LOOP_SOLIMP):]]
     _class(spec, "chassis", "vehicle")
     steering = _class(spec, "steering", "vehicle")
     _arm_style(steering)
@@ -145,8 +145,8 @@ class _Builder:
                                            pos=np.asarray(point) - origin))
 
     def rigid(self, parent: mujoco.MjsBody, name: str, cls: str, origin: Vec,
-              parent_origin: Vec, body: RigidBody, frame: np.ndarray | None = None,
-              ) -> mujoco.MjsBody:
+              parent_origin: Vec, body: RigidBody,
+              frame: np.ndarray | None = None) -> mujoco.MjsBody:
         """A body at ``origin`` (chassis frame) with ``body``'s inertia; ``frame``: its axes
         (columns, chassis frame), default the chassis axes."""
         axes = np.eye(3) if frame is None else frame
@@ -280,8 +280,8 @@ class _Builder:
         return link
 
     # ------------------------------------------------------- force elements, constraints
-    def spatial(self, name: str, cls: str, sites: tuple[str, str], **attributes: object,
-                ) -> None:
+    def spatial(self, name: str, cls: str, sites: tuple[str, str],
+                **attributes: object) -> None:
         """A spatial tendon through two left sites, and its twin."""
         tendon = self.spec.add_tendon(self.default(cls), name=name, **attributes)
         for site in sites:

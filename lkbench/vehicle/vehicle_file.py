@@ -122,6 +122,15 @@ class VehicleFileSchema(StrictModel):
     resistance: ResistanceSchema
     suspension: SuspensionSchema
 
+    @model_validator(mode="before")
+    @classmethod
+    def _moved(cls, data: object) -> object:
+        if isinstance(data, dict) and "bushing" in data:
+            raise ValueError("bushing: the bushings are in the [bushing] tables of the "
+                             "suspension files now (with mjcf: joint stiffness and damping "
+                             "in the MJCF; docs/vehicle.md)")
+        return data
+
     @model_validator(mode="after")
     def _one_model(self) -> VehicleFileSchema:
         if self.mjcf is not None and (self.subsystems is not None or self.scene is not None):
