@@ -85,8 +85,13 @@ class Mirror:
         self._sign: dict[str, float] = {}
 
     def _reversed_axis(self, body: mujoco.MjsBody) -> int:
+        """The reversed local axis of a twin body, or y of a body on the centre plane (one
+        without a side in its name, with the chassis axes)."""
         if body.name in self._axis:
             return self._axis[body.name]
+        if set(body.name.split("_")) & set(SIDE_TOKENS):
+            raise ValueError(f"body {body.name}: a left body is mirrored as a whole "
+                             "(Mirror.body), not element by element")
         if not np.array_equal(_frame(body), np.eye(3)):
             raise ValueError(f"body {body.name}: a body on the centre plane needs the chassis "
                              "axes to be mirrored across")
