@@ -245,3 +245,14 @@ def test_a_vehicle_file_without_the_brake_table_is_one_line(cli, tmp_path):
     assert_clean_failure(cli("run", "lane_change", "-c", "cubic", "--plant", "single_track",
                              "--set", f'vehicle_file="{path}"', "--out", str(out)),
                          "old.toml: brake: required key is missing", out)
+
+
+def test_the_centre_of_pressure_is_where_the_vehicle_file_puts_it(tmp_path):
+    """``centre_of_pressure_m = [x, y, z]`` (a TOML array) places the drag's site there."""
+    path = tmp_path / "vehicle.toml"
+    path.write_text(GOOD_VEHICLE.replace("frontal_area_m2 = 2.2", "frontal_area_m2 = 2.2\n"
+                                         "centre_of_pressure_m = [-1.0, 0.0, 0.5]"))
+    model = build_model(VehicleFile(path))
+    site = model.site(resistance.SITE_NAME)
+    assert model.site_bodyid[site.id] == model.body("chassis").id
+    assert list(model.site_pos[site.id]) == [-1.0, 0.0, 0.5]

@@ -17,7 +17,7 @@ from pydantic import Field, model_validator
 from lkbench.data import default_vehicle_file, vehicle_dir
 from lkbench.errors import ConfigError
 from lkbench.validation import StrictModel, read_bytes, read_toml, validate
-from lkbench.vehicle.subsystems import SubsystemFiles, Subsystems, load_subsystems
+from lkbench.vehicle.subsystems import SubsystemFiles, Subsystems, Triple, load_subsystems
 from lkbench.vehicle.tir import TirFile, read_tir
 
 VEHICLE_DIR = vehicle_dir()
@@ -83,7 +83,7 @@ class ResistanceSchema(StrictModel):
     """A [m^2]."""
     air_density_kg_m3: float = Field(gt=0, lt=2)
     """rho [kg/m^3]."""
-    centre_of_pressure_m: tuple[float, float, float] | None = None
+    centre_of_pressure_m: Triple | None = None
     """Where the drag acts, (x, y, z) [m] in the chassis frame of the design position
     (origin on the road under the front-axle centre); None: the design CG."""
 
