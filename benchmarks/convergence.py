@@ -1,11 +1,10 @@
 """Numerical error of every reported metric (a script, not a test):
 
     python benchmarks/convergence.py [--workers N] [--out DIR] [--only TABLE ...]
-                                     [--setting NAME=KEY:VALUE,...] [--tolerances FILE]
+                                     [--markdown FILE] [--tolerances FILE] [--rerun]
 
-Regenerates the tables of ``lkbench reproduce`` (Tables 1-4, the J-turn, the standard
-manoeuvres; the controller designs do not depend on the plant's numerics) once per
-numerical setting of the multi-body plant, each through ``--set plants.multibody.*`` in its
+Regenerates the tables of ``lkbench reproduce`` (Tables 1-4, the controller designs, the
+J-turn, the standard manoeuvres) once per setting, each through ``--set`` overrides in its
 own folder of ``--out`` (runs are cached there, so an interrupted study resumes):
 
 - ``default``: the plant's defaults (timestep dt = 1 ms, implicitfast, dense Jacobian);
@@ -14,8 +13,13 @@ own folder of ``--out`` (runs are cached there, so an interrupted study resumes)
   on the tables of ``RK4_TABLES`` (Tables 3 and 4 repeat Table 2's runs with other masses,
   stiffnesses and noise: 66 of the 78 runs, at four times the cost);
 - ``sparse``: the sparse constraint Jacobian at dt -- the same discretisation through other
-  linear algebra: the spread between it and ``default`` is the round-off level of a metric
-  (what another machine or library build gives), not a discretisation error.
+  linear algebra;
+- ``nudged``: the paper scenarios' speed changed by ``NUDGE`` (1e-9), which reaches the
+  controller designs as well as the plant.
+
+The last two differ from ``default`` by round-off only: their spread is what another
+machine or library build gives (``ROUND_OFF_SETTINGS``: the golden tolerances), not a
+discretisation error.
 
 The converged reference of each metric is the Richardson extrapolation of the first-order
 integrator, 2 v(dt/4) - v(dt/2); the ``rk4`` column checks it. Each setting is printed as
@@ -28,7 +32,8 @@ itself (``*_sd``) is listed but not judged, and so is a metric reported rounded
 pass. Each setting's values are kept in its folder (``rows.json``): ``--rerun`` recomputes.
 
 ``--tolerances FILE`` writes the golden tolerances that ``lkbench check`` reads
-(``lkbench.study.golden.derive_tolerances``) from the measured errors.
+(``lkbench.study.golden.derive_tolerances``) from the round-off settings' spread. The
+designs are computed for it but not judged (``UNJUDGED_TABLES``).
 """
 
 from __future__ import annotations
@@ -46,13 +51,29 @@ from lkbench.study.reproduce import TABLES, reproduce
 from lkbench.vehicle.multibody import MultibodyOptions
 
 DEFAULT_STEP = MultibodyOptions().timestep_s
-SETTINGS: dict[str, dict[str, Any]] = {
-    "default": {},
-    "sparse": {"jacobian": "sparse"},
-    "dt/2": {"timestep_s": DEFAULT_STEP / 2},
-    "rk4": {"integrator": "rk4"},
-    "dt/4": {"timestep_s": DEFAULT_STEP / 4},
+PAPER_SPEED_M_S = 22.0
+"""The speed of the paper's lane change and circle (scenarios/lane_change.toml, circle_300)."""
+NUDGE = 1e-9
+"""Relative change of the ``nudged`` setting's speed: far below anything physical, at the
+level of another machine's round-off in the inputs."""
+
+
+def multibody(**options: Any) -> list[str]:
+    """``--set`` overrides of the multi-body plant's options."""
+    return [f"plants.multibody.{key}={json.dumps(value)}" for key, value in options.items()]
+
+
+SETTINGS: dict[str, list[str]] = {
+    "default": [],
+    "sparse": multibody(jacobian="sparse"),
+    "nudged": [f"speed_m_s={PAPER_SPEED_M_S * (1.0 + NUDGE)!r}"],
+    "dt/2": multibody(timestep_s=DEFAULT_STEP / 2),
+    "rk4": multibody(integrator="rk4"),
+    "dt/4": multibody(timestep_s=DEFAULT_STEP / 4),
 }
+"""Each setting's ``--set`` overrides (module docstring)."""
+ROUND_OFF_SETTINGS = ("sparse", "nudged")
+"""The settings that differ from ``default`` only by round-off: the golden tolerances."""
 RK4_TABLES = ("table1", "table2", "jturn", "maneuvers")
 RELATIVE_TARGET = 0.005
 FLOORS = {
@@ -64,7 +85,9 @@ deg/s and m/s^2 as the claims' floors (lkbench.study.claims.FLOORS); deg: 0.001 
 road-wheel angle, a twentieth of a steering-wheel angle sensor's 0.1 deg; m: 5 mm, half the
 smaller sensor noise of the paper (+-0.01 m) and 1/700 of a lane; s: one control or sample
 period (times are read off at samples); pct: 0.01 percentage points."""
-SKIPPED_TABLES = ("design",)
+UNJUDGED_TABLES = ("design",)
+"""Computed (the golden tolerances cover them) but not judged: the controller designs do not
+depend on the plant's numerics."""
 ROUNDED = {"delta_0_3g_deg": "delta_0_3g_fit_deg"}
 """Metrics a standard reports rounded (FMVSS 126: delta at 0.3 g to 0.1 deg) -> their
 unrounded twin. A rounded value moves by a whole step when the error crosses a rounding
@@ -80,7 +103,7 @@ def floor_of(metric: str) -> float:
 
 
 def study(setting: str, out: Path, workers: int, only: tuple[str, ...], rerun: bool) -> Rows:
-    overrides = [f"plants.multibody.{k}={json.dumps(v)}" for k, v in SETTINGS[setting].items()]
+    overrides = SETTINGS[setting]
     folder = out / setting.replace("/", "_")
     kept = folder / "rows.json"
     if kept.exists() and not rerun:
@@ -126,8 +149,9 @@ class Cell:
     def judged(self) -> bool:
         """A seeds' spread (``*_sd``), the seed count and a rounded metric (``ROUNDED``)
         are shown, not judged."""
-        metric = self.key[2]
-        return not (metric.endswith("_sd") or metric == "seeds" or metric in ROUNDED)
+        table, _, metric = self.key
+        return not (metric.endswith("_sd") or metric == "seeds" or metric in ROUNDED
+                    or table in UNJUDGED_TABLES)
 
     @property
     def passes(self) -> bool:
@@ -215,8 +239,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("runs") / "convergence")
-    parser.add_argument("--only", nargs="*", default=[t for t in TABLES
-                                                      if t not in SKIPPED_TABLES])
+    parser.add_argument("--only", nargs="*", default=list(TABLES))
     parser.add_argument("--markdown", type=Path, help="also write the table here")
     parser.add_argument("--tolerances", type=Path, help="write the golden tolerances here")
     parser.add_argument("--rerun", action="store_true", help="recompute every setting")
@@ -231,7 +254,8 @@ def main() -> None:
     if args.markdown:
         args.markdown.write_text(text + "\n", encoding="utf-8")
     if args.tolerances:
-        tolerances = derive_tolerances(values["default"], values["sparse"])
+        tolerances = derive_tolerances(values["default"],
+                                       [values[s] for s in ROUND_OFF_SETTINGS])
         write_tolerances(tolerances, args.tolerances)
         print(f"wrote {args.tolerances}")
 

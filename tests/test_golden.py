@@ -99,7 +99,12 @@ def test_derived_tolerances_are_relative_above_the_noise_and_absolute_at_it():
     sparse = _rows({("controller=cubic", "delta_std_deg"): 9.0e-5,  # +55 %: numerical noise
                     ("controller=heading", "delta_std_deg"): 0.2 * (1 + 1e-4),
                     ("controller=cubic", "y_e_mean_m"): 0.5})
-    tolerances = derive_tolerances(default, sparse)
+    nudged = _rows({("controller=cubic", "delta_std_deg"): 5.8e-5,
+                    ("controller=heading", "delta_std_deg"): 0.2 * (1 - 3e-4),  # the larger
+                    ("controller=cubic", "y_e_mean_m"): 0.5})
+    tolerances = derive_tolerances(default, [sparse])
+    assert derive_tolerances(default, [sparse, nudged])[
+        "table2: controller=heading: delta_std_deg"].relative == pytest.approx(SAFETY * 3e-4)
     noise = tolerances["table2: controller=cubic: delta_std_deg"]
     assert noise.absolute == pytest.approx(SAFETY * 3.2e-5) and noise.relative == 1e-5
     assert tolerances["table2: controller=heading: delta_std_deg"].relative == pytest.approx(

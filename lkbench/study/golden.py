@@ -9,20 +9,23 @@ a value outside the metric's tolerance |new - golden| <= abs + rel*|golden|. NaN
 
 Tolerances (``tolerances.json`` next to the golden file, written by
 ``benchmarks/convergence.py``) cover what varies between correct runs of the same code --
-round-off, another machine's libraries -- measured as the spread between the dense and the
-sparse constraint Jacobian (one discretisation, two linear-algebra paths): per cell,
-rel = ``SAFETY`` x its relative spread, or, for a cell at the noise level (``NOISE_RATIO``: a
-value that moves by more than a tenth of itself is numerical noise, e.g. the delta STD of a
-noise-free circle run), abs = ``SAFETY`` x its absolute spread; never below ``REL_TOL`` and
-``DEFAULT_ABS_TOL``. The
-discretisation error (docs/model.md) is systematic, the same on every machine, and so not
-part of a check's tolerance.
+round-off, another machine's libraries -- measured as the largest spread of two runs that
+differ from the default by round-off only: the sparse instead of the dense constraint
+Jacobian (one discretisation, two linear-algebra paths), and the scenarios' speed nudged
+by 1e-9 (which reaches the controller designs: their semidefinite programs are badly
+conditioned, and a change of the inputs at the 1e-7 level moves a controller's gains by
+0.6 %). Per cell, rel = ``SAFETY`` x its relative spread, or, for a cell at the noise
+level (``NOISE_RATIO``: a value that moves by more than a tenth of itself is numerical
+noise, e.g. the delta STD of a noise-free circle run), abs = ``SAFETY`` x its absolute
+spread; never below ``REL_TOL`` and ``DEFAULT_ABS_TOL``. The discretisation error
+(docs/model.md) is systematic, the same on every machine, and so not part of a check's tolerance.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -142,18 +145,19 @@ def cell_name(table: str, row: str, metric: str) -> str:
     return f"{table}: {row}: {metric}"
 
 
-def derive_tolerances(default: Rows, other_path: Rows) -> Tolerances:
-    """Per-cell tolerances from the spread between two linear-algebra paths of one
-    discretisation (module docstring): each cell its own, since a chaotic run (a
-    controller that noise drives erratically) spreads by orders of magnitude more than
-    its neighbours."""
+def derive_tolerances(default: Rows, round_off: Sequence[Rows]) -> Tolerances:
+    """Per-cell tolerances from the largest spread between ``default`` and the runs of
+    ``round_off``, which differ from it by round-off only (module docstring): each cell its
+    own, since a chaotic run (a controller that noise drives erratically) or an
+    ill-conditioned design spreads by orders of magnitude more than its neighbours."""
     tolerances: Tolerances = {}
     for (table, row, metric), value in sorted(default.items()):
-        other = other_path.get((table, row, metric))
-        if value is None or other is None or not (math.isfinite(value)
-                                                  and math.isfinite(other)):
+        others = [rows.get((table, row, metric)) for rows in round_off]
+        if value is None or not math.isfinite(value) or not all(
+                other is not None and math.isfinite(other) for other in others):
             continue
-        moved, base = abs(other - value), _base_absolute(metric)
+        moved = max(abs(other - value) for other in others if other is not None)
+        base = _base_absolute(metric)
         if value and moved <= NOISE_RATIO * abs(value):
             tolerance = Tolerance(base, max(REL_TOL, SAFETY * moved / abs(value)))
         else:
