@@ -13,7 +13,8 @@ counts the signals and then does what the handler before it did. Such an interru
 re-raised, and so is every ``KeyboardInterrupt`` while another handler has replaced the
 counting one (then it cannot be told apart: a Ctrl-C is never swallowed). Any other
 ``KeyboardInterrupt`` was raised by the user code and is its failure. (In other threads
-no signal handler runs, so there every ``KeyboardInterrupt`` is the user code's.)
+no signal handler runs, and a process that ignores SIGINT -- a shell's background job --
+gets no Ctrl-C: there every ``KeyboardInterrupt`` is the user code's.)
 """
 
 from __future__ import annotations
@@ -121,7 +122,10 @@ def where(what: str, at: float | None) -> str:
 def _real_interrupt(count: int) -> bool:
     """A KeyboardInterrupt is the user's when a SIGINT arrived since ``count`` was read, or
     when that cannot be told (another handler replaced the counting one): never swallow a
-    Ctrl-C. In other threads than the main one no signal handler runs."""
+    Ctrl-C. In other threads than the main one no signal handler runs, and while SIGINT is
+    ignored (a shell starts its background jobs so) no Ctrl-C can raise anything."""
     if threading.current_thread() is not threading.main_thread():
+        return False
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         return False
     return _INTERRUPTS.count != count or not _INTERRUPTS.counting()

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from dataclasses import dataclass
 
 import pytest
 
 from lkbench.cli import main
+
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    # A shell starts its background jobs with SIGINT ignored, and processes inherit that.
+    # The Ctrl-C tests send real SIGINTs, to this process and to the commands it starts:
+    # they test the interactive default, which Python installs when SIGINT is not ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @dataclass

@@ -264,6 +264,18 @@ def test_a_real_ctrl_c_during_a_plugin_call_still_interrupts_the_sweep(tmp_path)
     assert all(status == "ok" for status, _ in statuses.values())  # no run made "failed"
 
 
+def test_with_sigint_ignored_a_plugins_keyboard_interrupt_is_its_runs_failure(tmp_path):
+    """A shell's background job ignores SIGINT: no Ctrl-C can reach it, so a
+    KeyboardInterrupt the plugin raises is its failure, not taken for the user's."""
+    result = subprocess.run(
+        [str(LKBENCH), "run", "lane_change", "--plant", "single_track", "-c",
+         f"{BAD}:Interrupts", "--out", str(tmp_path / "out")],
+        cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=120,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert result.returncode == 1, result
+    assert "update() at t=0.500 s raised KeyboardInterrupt" in result.stderr
+
+
 def test_a_sigint_the_plugin_sends_its_own_process_interrupts_the_run(tmp_path):
     result = subprocess.run(
         [str(LKBENCH), "run", "lane_change", "--plant", "single_track", "-c",
