@@ -85,6 +85,32 @@ def test_steer_follows_the_command_and_reports_both_wheels(plant: MultibodyPlant
     assert state.extra["loop_closure_max_m"] < 5e-4
 
 
+def test_the_state_is_read_at_the_instant_of_the_generalized_coordinates(
+        plant: MultibodyPlant) -> None:
+    """Yaw and the vehicle-axes velocity of the CG from the chassis free joint's own qpos
+    and qvel (quaternion and world velocity, independent of MuJoCo's body poses, which
+    mj_step leaves at the start of its last step)."""
+    plant.reset(Pose(0.0, 0.0, 0.0), SPEED)
+    for _ in range(100):
+        state = plant.step(math.radians(1.5), 0.01)
+    joint = plant.model.joint("chassis")
+    w, x, y, z = plant.data.qpos[joint.qposadr[0] + 3 : joint.qposadr[0] + 7]
+    rot = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+    yaw = math.atan2(rot[1, 0], rot[0, 0])
+    dof = joint.dofadr[0]
+    velocity, omega_body = plant.data.qvel[dof : dof + 3], plant.data.qvel[dof + 3 : dof + 6]
+    cg = rot @ np.cross(omega_body, plant._build.cg_local) + velocity  # world, CG
+    c, s = math.cos(yaw), math.sin(yaw)
+    assert state.yaw == pytest.approx(yaw, abs=1e-12)
+    assert state.vx == pytest.approx(c * cg[0] + s * cg[1], abs=1e-9)
+    assert state.vy == pytest.approx(-s * cg[0] + c * cg[1], abs=1e-9)
+    assert state.yaw_rate > 0.05  # a turn: a pose one 1 ms step old is > 5e-5 rad off
+
+
 def test_a_command_beyond_the_rack_stop_is_held_at_the_lock(plant: MultibodyPlant) -> None:
     # a ramp to 40 deg in 0.2 s (a jump to the lock in one step opens the kinematic loops
     # by 0.9 mm, which the plant's state check refuses)
