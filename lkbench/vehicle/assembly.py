@@ -289,11 +289,9 @@ class _Builder:
         self.mirror.tendon(tendon)
 
     def springs_and_dampers(self, axle: str, corner: str) -> None:
-        for kind, top, low in (("spring", "spring_top", "spring_low"),
-                               ("damper", "shock_top", "shock_low")):
-            name = "spring" if kind == "spring" else "shock"
+        for kind, name in (("spring", "spring"), ("damper", "shock")):
             self.spatial(f"{name}_{corner}", f"{axle}/{kind}",
-                         (f"{top}_{corner}", f"{low}_{corner}"))
+                         (f"{name}_top_{corner}", f"{name}_low_{corner}"))
 
     def stabilizer(self) -> None:
         """A fixed tendon on the lower arms' bushing torsions: twist q_l - (the right arm's

@@ -371,7 +371,6 @@ class MultibodyPlant:
         self._speed_integral = 0.0
         self._drive_torque = 0.0
         self._brake_torque = 0.0
-        self._braked = False  # whether the brake actuators hold a torque (else ctrl 0)
         self._at_lock = False
         self._state: VehicleState | None = None
         self._ay = LateralAcceleration()
@@ -411,7 +410,6 @@ class MultibodyPlant:
         m.eq_data[self._rack_eq, 0] = 0.0
         self._at_lock = False
         d.ctrl[:] = 0.0
-        self._braked = False
         self._speed_ref = speed
         # the car rolls at a steady speed: the PI starts holding the road load
         self._speed_integral = self._road_load(speed) / self._ki
@@ -438,12 +436,12 @@ class MultibodyPlant:
         torque = 0.0
         if coast_from is None or d.time < coast_from - 1e-9:
             torque = self._speed_control(dt)
+        braked = self._brake_torque  # the brakes' ctrl holds it (0: all zero)
         self._drive_torque, self._brake_torque = max(torque, 0.0), max(-torque, 0.0)
         d.ctrl[self._drive] = 0.5 * self._drive_torque
-        if self._brake_torque or self._braked:
+        if self._brake_torque or braked:
             spin = np.maximum(np.abs(d.qvel[self._spin_dof]), MIN_BRAKE_SPIN_RAD_S)
             d.ctrl[self._brakes] = self._brake_torque * self._brake_split / spin
-            self._braked = self._brake_torque > 0.0
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         self._check(start)
