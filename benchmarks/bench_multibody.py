@@ -9,9 +9,9 @@ Measures, on one core:
 2. lkbench closed loop: ``lkbench.sim.loop.simulate`` of ``lane_change`` with the cubic
    controller (tires, speed control, sensors, controller, logging), plant build excluded;
 3. overhead of (2) over (1, with tires), real-time factor of (2);
-4. the plant's own state checks (``lkbench.vehicle.validity``: the wheel travel and the
-   check of loop closure, lift-off, travel and spin, once per control step), per control
-   step and as a share of the closed loop's control step.
+4. the plant's own state checks (``lkbench.vehicle.validity``: loop closure, lift-off,
+   travel and spin, once per control step, on the loop gap and the travels of the native
+   state read), per control step and as a share of the closed loop's control step.
 
 The numerical error of every metric at these settings is ``benchmarks/convergence.py``'s.
 The machine's load (1-minute average, as ``uptime``) is printed with the figures.
@@ -35,7 +35,7 @@ import mujoco
 from lkbench.interfaces import Pose
 from lkbench.scenario.config import load_scenario
 from lkbench.sim.loop import RunSetup, simulate
-from lkbench.vehicle import tire, validity
+from lkbench.vehicle import tire
 from lkbench.vehicle.multibody import MultibodyOptions, MultibodyPlant
 from lkbench.vehicle.params import Perturbation
 from lkbench.vehicle.vehicle_file import VehicleFile
@@ -82,15 +82,12 @@ def tire_time(plant: MultibodyPlant, ncall: int, repeat: int, clock: Clock) -> f
 
 
 def state_check_time(plant: MultibodyPlant, ncall: int, repeat: int, clock: Clock) -> float:
-    """Seconds per control step of the state checks: the wheel heights the travel comes
-    from, and ``validate`` (loop closure, lift-off, travel, spin) of the last state."""
+    """Seconds per control step of the state checks: ``validate`` (loop closure, lift-off,
+    travel, spin) of the last state."""
     state = plant.step(0.0175, 0.01)
-    chassis = plant.model.body("chassis").id
-    wheels = [plant.model.body(w).id for w in ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")]
 
     def run() -> None:
         for _ in range(ncall):
-            validity.wheel_heights(plant.data, chassis, wheels)
             plant.validate(state)
 
     return best_of(repeat, run, clock) / ncall

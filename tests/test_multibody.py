@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
-from lkbench.errors import ConfigError, LkbenchError
+from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import Pose
 from lkbench.registry import PlantContext, plant_factory
 from lkbench.scenario.config import load_scenario
@@ -109,6 +110,50 @@ def test_the_state_is_read_at_the_instant_of_the_generalized_coordinates(
     assert state.vx == pytest.approx(c * cg[0] + s * cg[1], abs=1e-9)
     assert state.vy == pytest.approx(-s * cg[0] + c * cg[1], abs=1e-9)
     assert state.yaw_rate > 0.05  # a turn: a pose one 1 ms step old is > 5e-5 rad off
+
+
+def test_the_native_state_read_gives_what_mujoco_and_numpy_give(plant: MultibodyPlant) -> None:
+    """Every signal of the C state read (chassis_state.c) against MuJoCo's own functions
+    or numpy on the body poses, in a turn with the car rolled and pitched: the yaw rate
+    from the chassis' cvel (mj_objectVelocity), the CG as the chassis pose times the
+    design-position point, the road-wheel angles and travels from the body rotations,
+    the loop gap and rack force from the constraint rows."""
+    plant.reset(Pose(3.0, -2.0, 0.4), SPEED)
+    for _ in range(100):
+        state = plant.step(math.radians(2.0), 0.01)
+    m, d = plant.model, plant.data
+    chassis = m.body("chassis").id
+    rot = d.xmat[chassis].reshape(3, 3)
+    cg = d.xpos[chassis] + rot @ plant._build.cg_local
+    assert (state.x, state.y) == pytest.approx((cg[0], cg[1]), abs=1e-12)
+    mujoco.mj_comPos(m, d)  # cvel is that of the last step's start: of this instant now
+    mujoco.mj_comVel(m, d)
+    cvel = np.zeros(6)
+    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, chassis, cvel, 0)  # world axes
+    assert state.yaw_rate == pytest.approx(cvel[2], abs=1e-12)
+    for side in ("fl", "fr"):
+        axle = rot.T @ d.xmat[m.body(f"knuckle_{side}").id].reshape(3, 3)[:, 1]
+        angle = math.atan2(-axle[0], axle[1])
+        assert state.extra[f"steer_{side}_rad"] == pytest.approx(angle, abs=1e-12)
+    assert abs(state.extra["steer_fl_rad"] - state.extra["steer_fr_rad"]) > 1e-4  # Ackermann
+    for wheel in ("fl", "fr", "rl", "rr"):
+        height = rot[:, 2] @ (d.xpos[m.body(f"wheel_{wheel}").id] - d.xpos[chassis])
+        design = plant._build.design_heights[("fl", "fr", "rl", "rr").index(wheel)]
+        assert state.extra[f"travel_{wheel}_m"] == pytest.approx(height - design, abs=1e-12)
+    rows, first = [], 0
+    for eq in range(m.neq):
+        size = {mujoco.mjtEq.mjEQ_CONNECT: 3, mujoco.mjtEq.mjEQ_TENDON: 1,
+                mujoco.mjtEq.mjEQ_JOINT: 1}[mujoco.mjtEq(m.eq_type[eq])]
+        rows.append((m.equality(eq).name, d.efc_pos[first : first + size].copy(), first))
+        first += size
+    gaps = [np.linalg.norm(pos) for name, pos, _ in rows if name != "rack_drive"]
+    assert state.extra["loop_closure_max_m"] == pytest.approx(max(gaps), rel=1e-12)
+    assert max(gaps) > 0.0
+    rack_row = next(row for name, _, row in rows if name == "rack_drive")
+    assert state.extra["rack_force_n"] == d.efc_force[rack_row] != 0.0
+    d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 1  # as MuJoCo flags a divergence
+    with pytest.raises(RunFailed, match="MuJoCo warning mjWARN_BADQACC"):
+        plant.step(0.0, 0.01)
 
 
 def test_a_command_beyond_the_rack_stop_is_held_at_the_lock(plant: MultibodyPlant) -> None:

@@ -208,7 +208,7 @@ if case == "mujoco":
 if case == "layout":
     tire.N_OUTPUTS += 1
 if case == "source":
-    tire.SOURCE = Path(origin)
+    tire.SOURCES = (Path(origin), *tire.SOURCES[1:])
 try:
     tire.install()
     print("loaded")

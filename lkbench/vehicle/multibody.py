@@ -14,6 +14,7 @@ by the chassis yaw (x forward, y left).
 
 from __future__ import annotations
 
+import bisect
 import copy
 import math
 from collections.abc import Sequence
@@ -30,6 +31,7 @@ from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import Pose, VehicleState
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle import tire, validity
+from lkbench.vehicle.chassis_state import OUTPUTS, ChassisStateReader
 from lkbench.vehicle.context import PlantContext
 from lkbench.vehicle.kinematics import LateralAcceleration
 from lkbench.vehicle.mjcf import WHEELS, build_model, lumped_inertia
@@ -38,6 +40,9 @@ from lkbench.vehicle.vehicle_file import VehicleFile
 
 LOAD_KEYS = tuple(f"fz_{wheel[-2:]}_n" for wheel in WHEELS)
 TRAVEL_KEYS = tuple(f"travel_{wheel[-2:]}_m" for wheel in WHEELS)
+SIGNAL_KEYS = OUTPUTS[6:-1]
+"""The extras of a state read (``chassis_state.OUTPUTS``): road-wheel angles, loop gap,
+wheel travels."""
 EQUALITY_ROWS = {
     mujoco.mjtEq.mjEQ_CONNECT: 3,
     mujoco.mjtEq.mjEQ_WELD: 6,
@@ -143,50 +148,20 @@ class _Build:
     """Wheel-centre heights above the chassis origin in the design position [m]."""
 
 
-Vec3 = tuple[float, float, float]
-
-
-def _cross(a: Sequence[float], b: Sequence[float]) -> Vec3:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _rotate(r: Sequence[float], v: Sequence[float]) -> Vec3:
-    """Row-major 3x3 matrix ``r`` times ``v`` (plain floats: cheaper than numpy at n=3)."""
-    return (
-        r[0] * v[0] + r[1] * v[1] + r[2] * v[2],
-        r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
-        r[6] * v[0] + r[7] * v[1] + r[8] * v[2],
-    )
-
-
-def _road_wheel_angles(data: mujoco.MjData, chassis: int, knuckles: Sequence[int]) -> list[float]:
-    """Road-wheel angles [rad] of the ``knuckles`` bodies about the chassis z axis (left > 0).
-
-    The angle is that of the knuckle's wheel axis (local y) in the chassis frame.
-    """
-    r = data.xmat[chassis].tolist()
-    angles = []
-    for knuckle in knuckles:
-        q = data.xmat[knuckle].tolist()
-        along_x = r[0] * q[1] + r[3] * q[4] + r[6] * q[7]
-        along_y = r[1] * q[1] + r[4] * q[4] + r[7] * q[7]
-        angles.append(math.atan2(-along_x, along_y))
-    return angles
-
-
-@dataclass(frozen=True)
-class _LoopRows:
-    """Where the loop equalities (every equality but the rack drive) sit in ``efc_pos``:
-    ``index`` picks their rows, ``starts`` marks the first row of each in ``index``."""
-
-    index: np.ndarray
-    starts: np.ndarray
-
-
-def _loop_gap(data: mujoco.MjData, rows: _LoopRows) -> float:
-    """Largest loop-closure error [m] of ``rows`` (see ``MultibodyPlant.loop_closure_error``)."""
-    squares = np.square(data.efc_pos[rows.index])
-    return math.sqrt(float(np.add.reduceat(squares, rows.starts).max()))
+def _interp(x: float, xp: Sequence[float], fp: Sequence[float]) -> float:
+    """``numpy.interp`` of one float on lists (the same value to the last bit, a third of
+    the time): ``fp`` at ``x`` by linear interpolation in increasing ``xp``, held beyond."""
+    if x != x:  # NaN
+        return x
+    if x <= xp[0]:
+        return fp[0]
+    if x >= xp[-1]:
+        return fp[-1]
+    j = bisect.bisect_right(xp, x) - 1
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
 
 
 def _equality_rows(model: mujoco.MjModel) -> list[tuple[int, int]]:
@@ -199,15 +174,22 @@ def _equality_rows(model: mujoco.MjModel) -> list[tuple[int, int]]:
     return rows
 
 
-def _loop_rows(model: mujoco.MjModel, drive: int) -> _LoopRows:
-    """The loop rows of every equality except ``drive`` (equality rows come first)."""
-    index: list[int] = []
-    starts: list[int] = []
-    for eq, (first, size) in enumerate(_equality_rows(model)):
-        if eq != drive:
-            starts.append(len(index))
-            index += range(first, first + size)
-    return _LoopRows(np.array(index), np.array(starts))
+def _state_reader(model: mujoco.MjModel, data: mujoco.MjData, cg_local: Sequence[float],
+                  design_heights: Sequence[float]) -> ChassisStateReader:
+    """The state read of ``data``: the loops are every equality but the rack drive."""
+    rack = model.equality("rack_drive").id
+    rows = _equality_rows(model)
+    chassis = model.joint("chassis").id
+    return ChassisStateReader(
+        data, [model.body("chassis").id, *_knuckles(model), *_wheel_ids(model)],
+        (int(model.jnt_qposadr[chassis]), int(model.jnt_dofadr[chassis])), rows[rack][0],
+        [row for eq, row in enumerate(rows) if eq != rack], cg_local, design_heights)
+
+
+def _signals(reader: ChassisStateReader) -> dict[str, float]:
+    """``OUTPUTS`` of a read of ``reader`` now, by name."""
+    reader.read()
+    return dict(zip(OUTPUTS, reader.values.tolist(), strict=True))
 
 
 def _knuckles(model: mujoco.MjModel) -> tuple[int, int]:
@@ -281,19 +263,20 @@ def _build(vehicle_path: str, perturbation: Perturbation, options: MultibodyOpti
     tire.install()
     data = mujoco.MjData(model)
     rack_eq = model.equality("rack_drive").id
-    chassis, knuckles = model.body("chassis").id, _knuckles(model)
     mujoco.mj_kinematics(model, data)
     design = wheel_heights_of(data, model)
+    lumped = lumped_inertia(model)  # design position: chassis frame = world
+    reader = _state_reader(model, data, lumped.cg, design)
     _relax(model, data, options.settle_time_s)
     if data.warning.number.any() or not np.isfinite(data.qpos).all():
         raise LkbenchError(
             f"multibody plant: unstable while settling at timestep {options.timestep_s} s"
         )
-    weight = lumped_inertia(model).mass * float(np.linalg.norm(model.opt.gravity))
+    weight = lumped.mass * float(np.linalg.norm(model.opt.gravity))
+    signals = _signals(reader)
     validity.check_settled(
-        tire.TireOutputs(model, data).fz, weight, _loop_gap(data, _loop_rows(model, rack_eq)),
-        [h - d for h, d in zip(wheel_heights_of(data, model), design, strict=True)], WHEELS,
-        limits(vehicle, options))
+        tire.TireOutputs(model, data).fz, weight, signals["loop_closure_max_m"],
+        [signals[key] for key in TRAVEL_KEYS], WHEELS, limits(vehicle, options))
     settled = data.qpos.copy()
 
     travel = np.linspace(-options.max_rack_travel_m, options.max_rack_travel_m, 17)
@@ -302,14 +285,14 @@ def _build(vehicle_path: str, perturbation: Perturbation, options: MultibodyOpti
         data.qpos[:] = settled
         model.eq_data[rack_eq, 0] = x
         _relax(model, data, TABLE_RELAX_S)
-        angles.append(np.mean(_road_wheel_angles(data, chassis, knuckles)))
+        signals = _signals(reader)
+        angles.append(np.mean([signals["steer_fl_rad"], signals["steer_fr_rad"]]))
     model.eq_data[rack_eq, 0] = 0.0
     mean_angle = np.array(angles)
     if not np.all(np.diff(mean_angle) < 0):
         raise LkbenchError("steering table: road-wheel angle is not monotonic in rack travel")
-    cg_local = np.array(lumped_inertia(model).cg)  # design position: chassis frame = world
-    return _Build(model, settled, cg_local, travel[::-1].copy(), mean_angle[::-1].copy(),
-                  tuple(design))
+    return _Build(model, settled, np.array(lumped.cg), travel[::-1].copy(),
+                  mean_angle[::-1].copy(), tuple(design))
 
 
 def wheel_heights_of(data: mujoco.MjData, model: mujoco.MjModel) -> list[float]:
@@ -343,21 +326,21 @@ class MultibodyPlant:
         self._build = build
         self._law = TIRE_LAWS[options.tire_law]
         self.tires = tire.TireOutputs(self.model, self.data)
+        self._tire_loads = self.tires.fz  # a view into mjData.userdata
         m = self.model
+        self._timestep = m.opt.timestep
         self._chassis = m.body("chassis").id
-        self._knuckle_ids = _knuckles(m)
-        self._cg_local = tuple(build.cg_local.tolist())
+        self._reader = _state_reader(m, self.data, build.cg_local.tolist(), build.design_heights)
         self._rack_eq = m.equality("rack_drive").id
-        self._rack_row = _equality_rows(m)[self._rack_eq][0]
-        self._rack_per_angle = np.gradient(build.rack_travel, build.mean_angle)
+        self._mean_angle = build.mean_angle.tolist()
+        self._rack_travel = build.rack_travel.tolist()
+        self._rack_per_angle = np.gradient(build.rack_travel, build.mean_angle).tolist()
         self._steering_ratio = vehicle_file.spec.steering.ratio
         self._free_adr = [m.jnt_qposadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._free_dof = [m.jnt_dofadr[m.joint(j).id] for j in ("chassis", "rear_axle")]
         self._spin_dof = [m.jnt_dofadr[m.joint(f"{w}_spin").id] for w in WHEELS]
         self._drive = [m.actuator(a).id for a in DRIVEN]
         self._brakes = [m.actuator(a).id for a in BRAKES]
-        self._wheel_ids = _wheel_ids(m)
-        self._loop_rows = _loop_rows(m, self._rack_eq)
         lumped = lumped_inertia(m)
         self._radius_r = lumped.wheel_centre_height
         total_mass = lumped.mass
@@ -415,7 +398,7 @@ class MultibodyPlant:
         self._speed_integral = self._road_load(speed) / self._ki
         self._drive_torque = self._brake_torque = 0.0
         mujoco.mj_forward(m, d)
-        self._state = self._read_state(None, 0.0)
+        self._state = self._read_state(None, 0.0, d.time)
         return self._state
 
     def step(self, delta: float, dt: float) -> VehicleState:
@@ -423,32 +406,30 @@ class MultibodyPlant:
         if self._state is None:
             raise LkbenchError("multibody plant: step() before reset()")
         m, d = self.model, self.data
-        nstep = round(dt / m.opt.timestep)
-        if nstep < 1 or abs(nstep * m.opt.timestep - dt) > 1e-9 * max(dt, 1.0):
+        nstep = round(dt / self._timestep)
+        if nstep < 1 or abs(nstep * self._timestep - dt) > 1e-9 * max(dt, 1.0):
             raise LkbenchError(
-                f"multibody plant: dt {dt} s is not a multiple of the timestep {m.opt.timestep} s"
+                f"multibody plant: dt {dt} s is not a multiple of the timestep {self._timestep} s"
             )
-        build = self._build
-        lock = min(max(delta, build.mean_angle[0]), build.mean_angle[-1])
+        lock = min(max(delta, self._mean_angle[0]), self._mean_angle[-1])
         self._at_lock = lock != delta
-        m.eq_data[self._rack_eq, 0] = np.interp(lock, build.mean_angle, build.rack_travel)
+        m.eq_data[self._rack_eq, 0] = _interp(lock, self._mean_angle, self._rack_travel)
         coast_from = self.options.coast_from_s
         torque = 0.0
         if coast_from is None or d.time < coast_from - 1e-9:
             torque = self._speed_control(dt)
         braked = self._brake_torque  # the brakes' ctrl holds it (0: all zero)
         self._drive_torque, self._brake_torque = max(torque, 0.0), max(-torque, 0.0)
-        d.ctrl[self._drive] = 0.5 * self._drive_torque
+        d.ctrl[self._drive[0]] = d.ctrl[self._drive[1]] = 0.5 * self._drive_torque
         if self._brake_torque or braked:
             spin = np.maximum(np.abs(d.qvel[self._spin_dof]), MIN_BRAKE_SPIN_RAD_S)
             d.ctrl[self._brakes] = self._brake_torque * self._brake_split / spin
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
-        self._check(start)
         # mj_step leaves the body poses (xpos, xmat) at the start of its last step, one
         # step behind qpos and qvel: the state is read from poses of the same instant
         mujoco.mj_kinematics(m, d)
-        self._state = self._read_state(self._state, dt)
+        self._state = self._read_state(self._state, dt, start)
         self.validate(self._state)
         return self._state
 
@@ -502,23 +483,21 @@ class MultibodyPlant:
         self._speed_ref = speed
 
     # ------------------------------------------------------------------ signals
-    def _steering_load(self, angles: Sequence[float]) -> dict[str, float]:
-        """The rack force and the steering-wheel torque (docs/model.md, "Steering load").
+    def _steering_wheel_torque(self, rack_force: float, mean_angle: float) -> float:
+        """The steering-wheel torque [N m] at ``rack_force`` [N] and the mean road-wheel
+        angle ``mean_angle`` [rad] (docs/model.md, "Steering load").
 
-        ``rack_force_n`` [N]: the force the steering drive applies to the rack along the
+        ``rack_force`` is the force the steering drive applies to the rack along the
         chassis y axis (left > 0), the rack drive equality's constraint force; it holds
-        the tie-rod forces of the aligning moments, rack damping and inertia.
-        ``steering_wheel_torque_n_m`` [N m]: the torque a driver applies at the wheel of
-        an unassisted, frictionless steering gear with the overall ratio i_s, by virtual
-        work F dx = T d(delta_H) with delta_H = i_s delta_mean: T = F (dx/d delta) / i_s,
-        dx/d delta the local slope of the steering table. Positive counter-clockwise
+        the tie-rod forces of the aligning moments, rack damping and inertia. The torque is
+        the one a driver applies at the wheel of an unassisted, frictionless steering gear
+        with the overall ratio i_s, by virtual work F dx = T d(delta_H) with delta_H =
+        i_s delta_mean: T = F (dx/d delta) / i_s, dx/d delta the local slope of the
+        steering table. Positive counter-clockwise
         (towards a left turn, ISO 8855): a left steady turn needs T > 0.
         """
-        force = float(self.data.efc_force[self._rack_row])
-        mean = 0.5 * (angles[0] + angles[1])
-        slope = float(np.interp(mean, self._build.mean_angle, self._rack_per_angle))
-        return {"rack_force_n": force,
-                "steering_wheel_torque_n_m": force * slope / self._steering_ratio}
+        slope = _interp(mean_angle, self._mean_angle, self._rack_per_angle)
+        return rack_force * slope / self._steering_ratio
 
     @property
     def qpos(self) -> np.ndarray:
@@ -526,14 +505,6 @@ class MultibodyPlant:
         position [m] and unit quaternion, other joints in m or rad): with the model, the
         pose of every body of the car."""
         return self.data.qpos.copy()
-
-    def loop_closure_error(self) -> float:
-        """Largest loop-closure error [m] at the last physics step.
-
-        The residual of every loop equality: the gap of each ball joint (connect) and
-        the length change of each tie rod (tendon equality); the rack drive is not a loop.
-        """
-        return _loop_gap(self.data, self._loop_rows)
 
     def _check(self, start: float) -> None:
         """Raise RunFailed on any MuJoCo warning in the step from time ``start`` [s] (NaN,
@@ -546,45 +517,33 @@ class MultibodyPlant:
             raise RunFailed(f"multibody plant diverged: MuJoCo warning {', '.join(kinds)} "
                             f"in the step from t={start:.3f} s")
 
-    def _read_state(self, before: VehicleState | None, dt: float) -> VehicleState:
-        """The state now; ``before`` is the state one control period ``dt`` [s] ago (None
-        at reset), from which a_y follows (``lkbench.vehicle.kinematics``)."""
-        d = self.data
-        r = d.xmat[self._chassis].tolist()
-        p = self._cg_local
-        adr, dof = self._free_adr[0], self._free_dof[0]
-        origin = d.qpos[adr : adr + 3].tolist()
-        vel = d.qvel[dof : dof + 6].tolist()
-        cg = _rotate(r, p)
-        v_rel = _rotate(r, _cross(vel[3:], p))  # angular velocity in body axes
-        yaw = math.atan2(r[3], r[0])
-        c, s = math.cos(yaw), math.sin(yaw)
-        vx_world, vy_world = vel[0] + v_rel[0], vel[1] + v_rel[1]
-        vx, vy = c * vx_world + s * vy_world, -s * vx_world + c * vy_world
-        ay = self._ay.update(before, vx, vy, yaw, dt)
-        angles = _road_wheel_angles(d, self._chassis, self._knuckle_ids)
-        extra = dict(zip(LOAD_KEYS, self.tires.fz.tolist(), strict=True))
-        extra["steer_fl_rad"], extra["steer_fr_rad"] = angles
-        extra["loop_closure_max_m"] = self.loop_closure_error()
-        heights = validity.wheel_heights(d, self._chassis, self._wheel_ids)
-        extra.update(zip(TRAVEL_KEYS, (h - z for h, z in zip(
-            heights, self._build.design_heights, strict=True)), strict=True))
+    def _read_state(self, before: VehicleState | None, dt: float, start: float
+                    ) -> VehicleState:
+        """The state now (``chassis_state``); ``before`` is the state one control period
+        ``dt`` [s] ago (None at reset), from which a_y follows
+        (``lkbench.vehicle.kinematics``); ``start`` [s] the start of the step, for
+        :meth:`_check`.
+
+        The extras: the tire loads, the road-wheel angles, the largest loop-closure gap
+        (the residual of every loop equality: the gap of each ball joint and the length
+        change of each tie rod; the rack drive is not a loop), the wheel travels, the
+        drive and brake torques, whether the steering is at its lock, the rack force and
+        the steering-wheel torque.
+        """
+        if self._reader.read():
+            self._check(start)
+        x, y, yaw, vx, vy, yaw_rate, *signals, rack_force = self._reader.values.tolist()
+        steer = 0.5 * (signals[0] + signals[1])
+        extra = dict(zip(LOAD_KEYS, self._tire_loads.tolist(), strict=True))
+        extra.update(zip(SIGNAL_KEYS, signals, strict=True))
         extra["drive_torque_n_m"] = self._drive_torque
         extra["brake_torque_n_m"] = self._brake_torque
         extra["steer_at_lock"] = float(self._at_lock)
-        extra.update(self._steering_load(angles))
-        return VehicleState(
-            time=d.time,
-            x=origin[0] + cg[0],
-            y=origin[1] + cg[1],
-            yaw=yaw,
-            vx=vx,
-            vy=vy,
-            yaw_rate=_rotate(r, vel[3:])[2],
-            ay=ay,
-            steer=0.5 * (angles[0] + angles[1]),
-            extra=extra,
-        )
+        extra["rack_force_n"] = rack_force
+        extra["steering_wheel_torque_n_m"] = self._steering_wheel_torque(rack_force, steer)
+        return VehicleState(time=self.data.time, x=x, y=y, yaw=yaw, vx=vx, vy=vy,
+                            yaw_rate=yaw_rate, ay=self._ay.update(before, vx, vy, yaw, dt),
+                            steer=steer, extra=extra)
 
 
 @lru_cache(maxsize=8)

@@ -17,6 +17,8 @@ nothing is compiled or cached at run time. The callback acts only on models that
 the custom numeric ``lkbench_tire`` (written by :func:`add_tires`), and the per-wheel
 outputs (loads, forces, slips) land in ``mjData.userdata`` where :class:`TireOutputs`
 reads them. A missing, damaged or mismatched module is a one-line :class:`LkbenchError`.
+The same module holds the multi-body plant's state read (``chassis_state.c``, used by
+``chassis_state.py``).
 """
 
 from __future__ import annotations
@@ -39,7 +41,10 @@ from lkbench.vehicle.resistance import N_DRAG
 
 EXTENSION = "lkbench.vehicle._tire"
 SOURCE = Path(__file__).with_name("tire.c")
-"""The source the module is built from (shipped with the package; checked when present)."""
+SOURCES = (SOURCE, SOURCE.with_name("chassis_state.c"))
+"""The sources the module is built from, in the order of their hash (shipped with the
+package; checked when present): the tire and the multi-body plant's state read
+(``chassis_state.py``)."""
 NUMERIC_NAME = "lkbench_tire"
 N_HEADER = 4
 """Header of the numeric: number of wheels, law, v_min, first userdata index."""
@@ -110,7 +115,8 @@ class TireParams:
     pac2002: tuple[float, ...] = ()
 
 
-def _unavailable(cause: str) -> LkbenchError:
+def unavailable(cause: str) -> LkbenchError:
+    """The one-line error of a missing, damaged or mismatched extension module."""
     return LkbenchError(
         f"tire model unavailable: {cause}; reinstall lkbench, or use --plant single_track"
     )
@@ -124,7 +130,7 @@ def _libmujoco() -> Path:
         None,
     )
     if found is None:
-        raise _unavailable(f"no libmujoco shared library in the mujoco package {package}")
+        raise unavailable(f"no libmujoco shared library in the mujoco package {package}")
     return found
 
 
@@ -132,7 +138,7 @@ def _extension_file() -> Path:
     """The file of the built tire module in the installed package."""
     spec = importlib.util.find_spec(EXTENSION)
     if spec is None or spec.origin is None:
-        raise _unavailable(f"the compiled module {EXTENSION} is not installed")
+        raise unavailable(f"the compiled module {EXTENSION} is not installed")
     return Path(spec.origin)
 
 
@@ -156,7 +162,7 @@ def _check_complete(path: Path) -> None:
             ends.append(offset + filesz)
     size = path.stat().st_size
     if size < max(ends):
-        raise _unavailable(f"{path} is truncated ({size} of {max(ends)} bytes)")
+        raise unavailable(f"{path} is truncated ({size} of {max(ends)} bytes)")
 
 
 def _version(code: int) -> str:
@@ -178,6 +184,9 @@ def _load(path: Path) -> tuple[ctypes.CDLL, list[ctypes.c_void_p]]:
             "lk_pac2002": (None, [ctypes.POINTER(ctypes.c_double)] + [ctypes.c_double] * 4
                            + [ctypes.POINTER(ctypes.c_double)]),
             "lk_tire_passive": (None, [ctypes.c_void_p, ctypes.c_void_p]),
+            "lk_chassis_build_info": (None, [ctypes.POINTER(ctypes.c_int)]),
+            "lk_chassis_state": (ctypes.c_int, [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
+                                 + [ctypes.POINTER(ctypes.c_double)] * 2),
         }
         for name, (restype, argtypes) in signatures.items():
             getattr(lib, name).restype = restype
@@ -186,32 +195,34 @@ def _load(path: Path) -> tuple[ctypes.CDLL, list[ctypes.c_void_p]]:
         functions = [ctypes.cast(libmujoco[name], ctypes.c_void_p)
                      for name in ("mj_objectVelocity", "mj_applyFT")]
     except (OSError, AttributeError) as exc:
-        raise _unavailable(f"cannot load {path}: {exc}") from None
+        raise unavailable(f"cannot load {path}: {exc}") from None
     return lib, functions
 
 
 def _check_build(lib: ctypes.CDLL, path: Path) -> None:
-    """Compare what the module was built for with this MuJoCo, this module and tire.c."""
+    """Compare what the module was built for with this MuJoCo, this module and its sources."""
     info = (ctypes.c_int * 7)()
     lib.lk_tire_build_info(info)
     header, *layout = info
     if header != mujoco.mj_version():
-        raise _unavailable(
+        raise unavailable(
             f"{path} was built for MuJoCo {_version(header)}, "
             f"this is MuJoCo {_version(mujoco.mj_version())}"
         )
     expected = [N_HEADER, N_PARAMS, N_OUTPUTS, len(TireLaw), len(PAC_KEYS), N_DRAG]
     if layout != expected:
-        raise _unavailable(f"{path} has tables of sizes {layout}, tire.py expects {expected}")
-    source = hashlib.sha256(SOURCE.read_bytes()).hexdigest() if SOURCE.exists() else None
-    if source is not None and lib.lk_tire_source_sha256().decode() != source:
-        raise _unavailable(f"{path} was built from another version of {SOURCE}")
+        raise unavailable(f"{path} has tables of sizes {layout}, tire.py expects {expected}")
+    if all(source.exists() for source in SOURCES):
+        digest = hashlib.sha256(b"".join(source.read_bytes() for source in SOURCES))
+        if lib.lk_tire_source_sha256().decode() != digest.hexdigest():
+            names = " and ".join(str(source) for source in SOURCES)
+            raise unavailable(f"{path} was built from another version of {names}")
 
 
 @cache
 def library() -> ctypes.CDLL:
     """The tire module built with the package, checked against this MuJoCo, this module's
-    tables and ``tire.c``, with the MuJoCo functions it calls bound.
+    tables and its sources, with the MuJoCo functions it calls bound.
 
     Raises
     ------
