@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from scipy.special import ellipeinc
@@ -39,9 +39,12 @@ def wrap_angle(angle: float) -> float:
     return math.pi if wrapped == -math.pi else wrapped
 
 
-@dataclass(frozen=True)
-class RoadPoint:
-    """Centre-line point: arc length s [m], position [m], heading [rad], curvature [1/m]."""
+class RoadPoint(NamedTuple):
+    """Centre-line point: arc length s [m], position [m], heading [rad], curvature [1/m].
+
+    Like :class:`Projection` a named tuple, not a dataclass: several are made per
+    projection, a control period projects twice, and a tuple is made in a fifth of the
+    time."""
 
     s: float
     x: float
@@ -50,8 +53,7 @@ class RoadPoint:
     curvature: float
 
 
-@dataclass(frozen=True)
-class Projection:
+class Projection(NamedTuple):
     """Foot of a point on the centre line and the point's signed offset from it [m], left > 0."""
 
     point: RoadPoint

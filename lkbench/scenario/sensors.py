@@ -13,7 +13,7 @@ readings bit for bit.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -21,8 +21,7 @@ from lkbench.interfaces import Measurement, Pose
 from lkbench.scenario.road import Road, RoadTracker, wrap_angle
 
 
-@dataclass(frozen=True)
-class LaneGeometry:
+class LaneGeometry(NamedTuple):
     """True (noise-free) position of the CG relative to the lane, for logging and metrics.
 
     ``offset`` [m] is the CG's signed distance from the lane centre, left > 0;

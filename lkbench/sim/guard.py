@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import fields
 from numbers import Real
+from operator import attrgetter
 from typing import Any
 
 from lkbench import registry
@@ -23,6 +24,7 @@ from lkbench.registry import ControllerContext, PlantContext
 from lkbench.user_code import guarded, where
 
 _STATE_FIELDS = tuple(f.name for f in fields(VehicleState) if f.name != "extra")
+_state_values = attrgetter(*_STATE_FIELDS)
 
 
 def _real(value: object) -> bool:
@@ -89,6 +91,8 @@ def _checked_state(state: object, what: str, finite: bool) -> VehicleState:
     non-finite states of ``step`` are left to the loop, which reports a divergence."""
     if not isinstance(state, VehicleState):
         raise RunFailed(f"{what} returned {_kind(state)}, not a VehicleState")
+    if not finite and set(map(type, _state_values(state))) == {float}:
+        return state  # the common case, checked in one pass
     for name in _STATE_FIELDS:
         value = getattr(state, name)
         if not _real(value):

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -122,10 +123,10 @@ def simulate(
     return loop.timeseries()
 
 
-@dataclass(frozen=True)
-class Instant:
+class Instant(NamedTuple):
     """The loop at one control instant ``time`` [s]: the plant's ``state``, the sensors'
-    ``measurement`` of it and the true (noise-free) ``geometry`` of the CG to the lane."""
+    ``measurement`` of it and the true (noise-free) ``geometry`` of the CG to the lane
+    (a named tuple: one is made per control period)."""
 
     time: float
     state: VehicleState
@@ -256,5 +257,5 @@ def _record_extra(extras: dict[str, np.ndarray], state: VehicleState, k: int, n:
 
 def _check_finite(state: VehicleState, plant: str, t: float) -> None:
     values = (state.x, state.y, state.yaw, state.vx, state.vy, state.yaw_rate, state.ay)
-    if not all(math.isfinite(v) for v in values):
+    if not all(map(math.isfinite, values)):
         raise RunFailed(f"plant {plant!r} diverged (non-finite state) at t={t:.3f} s")
