@@ -8,7 +8,9 @@ Measures, on one core:
    MuJoCo's passive-force callback), and the callback alone is timed through ctypes;
 2. lkbench closed loop: ``lkbench.sim.loop.simulate`` of ``lane_change`` with the cubic
    controller (tires, speed control, sensors, controller, logging), plant build excluded;
-3. overhead of (2) over (1, with tires), real-time factor of (2);
+3. overhead of (2) over (1, with tires), real-time factor of (2), and the Python time per
+   control period of (2): its time less that of its own ``mj_step`` calls (timed in the
+   loop, so this split does not depend on the state the raw figure is measured in);
 4. the plant's own state checks (``lkbench.vehicle.validity``: loop closure, lift-off,
    travel and spin, once per control step, on the loop gap and the travels of the native
    state read), per control step and as a share of the closed loop's control step.
@@ -18,7 +20,8 @@ The machine's load (1-minute average, as ``uptime``) is printed with the figures
 
 Each timing is the best of ``--repeat`` runs of the process's CPU time
 (``time.process_time``): on a shared machine wall time also counts the time the
-process waits for a core. ``--wall`` uses wall-clock time instead.
+process waits for a core. ``--wall`` uses wall-clock time instead. The raw and the
+closed-loop runs alternate, so that both see the same load.
 """
 
 from __future__ import annotations
@@ -61,16 +64,19 @@ def driving_plant(options: MultibodyOptions) -> MultibodyPlant:
     return plant
 
 
-def raw_step_time(plant: MultibodyPlant, nstep: int, repeat: int, clock: Clock) -> float:
-    """Seconds per mj_step (tires included), N steps in one call, no Python per step."""
+def raw_step_time(plant: MultibodyPlant, nstep: int, clock: Clock) -> Callable[[], float]:
+    """A run of ``nstep`` mj_steps (tires included) in one call, no Python per step, from
+    the same state each time: it returns seconds per step."""
     model, data = plant.model, plant.data
     start = (data.qpos.copy(), data.qvel.copy(), data.time)
 
-    def run() -> None:
+    def run() -> float:
         data.qpos[:], data.qvel[:], data.time = start
+        begin = clock()
         mujoco.mj_step(model, data, nstep=nstep)
+        return (clock() - begin) / nstep
 
-    return best_of(repeat, run, clock) / nstep
+    return run
 
 
 def tire_time(plant: MultibodyPlant, ncall: int, repeat: int, clock: Clock) -> float:
@@ -93,15 +99,33 @@ def state_check_time(plant: MultibodyPlant, ncall: int, repeat: int, clock: Cloc
     return best_of(repeat, run, clock) / ncall
 
 
-def closed_loop_time(repeat: int, clock: Clock) -> tuple[float, int, float]:
-    """Wall seconds, physics steps and simulated seconds of lane_change on multibody."""
+def closed_loop_time(clock: Clock) -> tuple[Callable[[], tuple[float, float]], int, float]:
+    """A run of lane_change on multibody, which returns its seconds and the seconds of its
+    mj_step calls; its physics steps and simulated seconds."""
     scenario = load_scenario("lane_change")
     setup = RunSetup(plant="multibody", controller="cubic", seed=0)
     simulate(scenario, setup)  # build and settle the plant once (cached)
-    wall = best_of(repeat, lambda: simulate(scenario, setup), clock)
+    step = mujoco.mj_step
+    physics = [0.0]
+
+    def timed_step(model: mujoco.MjModel, data: mujoco.MjData, nstep: int = 1) -> None:
+        begin = clock()
+        step(model, data, nstep=nstep)
+        physics[0] += clock() - begin
+
+    def run() -> tuple[float, float]:
+        physics[0] = 0.0
+        mujoco.mj_step = timed_step
+        try:
+            begin = clock()
+            simulate(scenario, setup)
+            return clock() - begin, physics[0]
+        finally:
+            mujoco.mj_step = step
+
     timestep = MultibodyOptions(**scenario.spec.plants.get("multibody", {})).timestep_s
     duration = scenario.spec.duration_s
-    return wall, round(duration / timestep), duration
+    return run, round(duration / timestep), duration
 
 
 def main() -> None:
@@ -115,12 +139,19 @@ def main() -> None:
 
     options = MultibodyOptions()
     plant = driving_plant(options)
-    raw = raw_step_time(plant, args.nstep, args.repeat, clock)
+    raw_run = raw_step_time(plant, args.nstep, clock)
     tire_call = tire_time(plant, args.nstep, args.repeat, clock)
     checks = state_check_time(plant, args.nstep, args.repeat, clock)
-    wall, steps, duration = closed_loop_time(args.repeat, clock)
+    loop_run, steps, duration = closed_loop_time(clock)
+    raws, loops = [], []
+    for _ in range(args.repeat):  # alternating: both see the same load
+        raws.append(raw_run())
+        loops.append(loop_run())
+    raw = min(raws)
+    wall, in_loop_physics = min(loops)
     per_step = wall / steps
-    per_control_step = per_step * round(0.01 / options.timestep_s)  # lane_change: 100 Hz
+    periods = steps // round(0.01 / options.timestep_s)  # lane_change: 100 Hz
+    per_control_step = wall / periods
     results = {
         "clock": "wall" if args.wall else "cpu",
         "timestep_s": options.timestep_s,
@@ -136,7 +167,9 @@ def main() -> None:
         "real_time_factor": duration / wall,
         "state_checks_us_per_control_step": 1e6 * checks,
         "state_checks_pct_of_control_step": 100.0 * checks / per_control_step,
-        "python_us_per_control_step": 1e6 * (per_step - raw) * round(0.01 / options.timestep_s),
+        "python_us_per_control_step": 1e6 * (wall - in_loop_physics) / periods,
+        "in_loop_mj_step_us": 1e6 * in_loop_physics / steps,
+        "python_pct_of_in_loop_physics": 100.0 * (wall / in_loop_physics - 1.0),
         "load_average_1min": os.getloadavg()[0],
     }
     if args.json:

@@ -267,9 +267,9 @@ WHEELS = ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr")
 ], ids=["loop", "lift-off", "bump", "rebound", "spin"])
 def test_each_state_check_names_what_broke(loads, gap, travel, vy, message):
     with pytest.raises(RunFailed, match=re.escape(message)):
-        validity.check_state(loads, gap, travel, vy, 20.0, WHEELS, LIMITS, "at t=1.000 s")
+        validity.check_state(loads, gap, travel, vy, 20.0, WHEELS, LIMITS, 1.0)
     validity.check_state([4000.0] * 4, 0.0004, [0.119, -0.119, 0.0, 0.0], 5.3, 20.0, WHEELS,
-                         LIMITS, "at t=1.000 s")  # within every limit (on a stop): no error
+                         LIMITS, 1.0)  # within every limit (on a stop): no error
 
 
 def test_settled_loads_must_carry_the_weight():

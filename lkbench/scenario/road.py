@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -101,24 +101,26 @@ class Line:
 
     length: float
     start: RoadPoint
+    _cos: float = field(init=False, repr=False, compare=False)
+    _sin: float = field(init=False, repr=False, compare=False)
+    """The direction (cos, sin of the heading), used by every call: set once."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_cos", math.cos(self.start.heading))
+        object.__setattr__(self, "_sin", math.sin(self.start.heading))
 
     def at(self, s_local: float) -> RoadPoint:
-        h = self.start.heading
-        return RoadPoint(
-            self.start.s + s_local,
-            self.start.x + s_local * math.cos(h),
-            self.start.y + s_local * math.sin(h),
-            h,
-            0.0,
-        )
+        start = self.start
+        return RoadPoint(start.s + s_local, start.x + s_local * self._cos,
+                         start.y + s_local * self._sin, start.heading, 0.0)
 
     def project(
         self, x: float, y: float, s_hint: float | None = None, window: Window | None = None
     ) -> Projection:
-        h = self.start.heading
-        along = (x - self.start.x) * math.cos(h) + (y - self.start.y) * math.sin(h)
-        foot = self.at(_clamp(along, self.length, self.start.s, window))
-        return Projection(foot, _offset_from(foot, x, y))
+        start, cos, sin = self.start, self._cos, self._sin
+        along = (x - start.x) * cos + (y - start.y) * sin
+        foot = self.at(_clamp(along, self.length, start.s, window))
+        return Projection(foot, -(x - foot.x) * sin + (y - foot.y) * cos)
 
 
 @dataclass(frozen=True)

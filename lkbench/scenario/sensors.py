@@ -82,7 +82,10 @@ class Sensors:
         self._preview = RoadTracker(lane.road)
 
     def noisy_pose(self, pose: Pose) -> Pose:
-        """The pose as a GPS/INS would report it: true pose plus uniform noise."""
+        """The pose as a GPS/INS would report it: true pose plus uniform noise (``pose``
+        itself without noise)."""
+        if self.position_noise <= 0.0 and self.yaw_noise <= 0.0:
+            return pose
         x, y, yaw = pose.x, pose.y, pose.yaw
         if self.position_noise > 0.0:
             dx, dy = self.rng.uniform(-self.position_noise, self.position_noise, 2)
@@ -106,7 +109,7 @@ class Sensors:
         cos_yaw, sin_yaw = math.cos(seen.yaw), math.sin(seen.yaw)
         shift = self.lane.shift(time)
 
-        at_cg = (true_geometry if true_geometry is not None and seen == pose
+        at_cg = (true_geometry if true_geometry is not None and seen is pose
                  else self.lane.geometry(seen, time))
         lateral_cg = -at_cg.offset / math.cos(at_cg.heading_error)
 

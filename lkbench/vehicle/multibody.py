@@ -17,6 +17,7 @@ from __future__ import annotations
 import bisect
 import copy
 import math
+import operator
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -40,6 +41,8 @@ from lkbench.vehicle.vehicle_file import VehicleFile
 
 LOAD_KEYS = tuple(f"fz_{wheel[-2:]}_n" for wheel in WHEELS)
 TRAVEL_KEYS = tuple(f"travel_{wheel[-2:]}_m" for wheel in WHEELS)
+_loads_of = operator.itemgetter(*LOAD_KEYS)
+_travel_of = operator.itemgetter(*TRAVEL_KEYS)
 SIGNAL_KEYS = OUTPUTS[6:-1]
 """The extras of a state read (``chassis_state.OUTPUTS``): road-wheel angles, loop gap,
 wheel travels."""
@@ -332,6 +335,8 @@ class MultibodyPlant:
         self._chassis = m.body("chassis").id
         self._reader = _state_reader(m, self.data, build.cg_local.tolist(), build.design_heights)
         self._rack_eq = m.equality("rack_drive").id
+        self._rack_data = m.eq_data[self._rack_eq]  # a view: [0] is the rack's target [m]
+        self._ctrl = self.data.ctrl  # a view
         self._mean_angle = build.mean_angle.tolist()
         self._rack_travel = build.rack_travel.tolist()
         self._rack_per_angle = np.gradient(build.rack_travel, build.mean_angle).tolist()
@@ -390,7 +395,7 @@ class MultibodyPlant:
         d.qvel[self._spin_dof] = speed / self.tires.loaded_radius
         self.tires.reset()
         tire.set_law(m, self._law)
-        m.eq_data[self._rack_eq, 0] = 0.0
+        self._rack_data[0] = 0.0
         self._at_lock = False
         d.ctrl[:] = 0.0
         self._speed_ref = speed
@@ -413,17 +418,17 @@ class MultibodyPlant:
             )
         lock = min(max(delta, self._mean_angle[0]), self._mean_angle[-1])
         self._at_lock = lock != delta
-        m.eq_data[self._rack_eq, 0] = _interp(lock, self._mean_angle, self._rack_travel)
+        self._rack_data[0] = _interp(lock, self._mean_angle, self._rack_travel)
         coast_from = self.options.coast_from_s
         torque = 0.0
         if coast_from is None or d.time < coast_from - 1e-9:
             torque = self._speed_control(dt)
         braked = self._brake_torque  # the brakes' ctrl holds it (0: all zero)
         self._drive_torque, self._brake_torque = max(torque, 0.0), max(-torque, 0.0)
-        d.ctrl[self._drive[0]] = d.ctrl[self._drive[1]] = 0.5 * self._drive_torque
+        self._ctrl[self._drive[0]] = self._ctrl[self._drive[1]] = 0.5 * self._drive_torque
         if self._brake_torque or braked:
             spin = np.maximum(np.abs(d.qvel[self._spin_dof]), MIN_BRAKE_SPIN_RAD_S)
-            d.ctrl[self._brakes] = self._brake_torque * self._brake_split / spin
+            self._ctrl[self._brakes] = self._brake_torque * self._brake_split / spin
         start = d.time
         mujoco.mj_step(m, d, nstep=nstep)
         # mj_step leaves the body poses (xpos, xmat) at the start of its last step, one
@@ -437,9 +442,8 @@ class MultibodyPlant:
         """Raise RunFailed if ``state`` (one of this plant's) breaks a limit of
         ``lkbench.vehicle.validity``: loop closure, lift-off, suspension travel, spin."""
         extra = state.extra
-        validity.check_state([extra[k] for k in LOAD_KEYS], extra["loop_closure_max_m"],
-                             [extra[k] for k in TRAVEL_KEYS], state.vy, state.vx, WHEELS,
-                             self.limits, f"at t={state.time:.3f} s")
+        validity.check_state(_loads_of(extra), extra["loop_closure_max_m"], _travel_of(extra),
+                             state.vy, state.vx, WHEELS, self.limits, state.time)
 
     def _road_load(self, speed: float) -> float:
         """Force [N] that holds the car at ``speed`` [m/s] straight ahead: rolling

@@ -72,15 +72,22 @@ def check_settled(
         raise RunFailed(f"multibody plant: the settled tire loads sum to {total:.0f} N, "
                         f"{100 * (total / weight - 1):+.2f} % off the weight {weight:.0f} N "
                         f"(limit {100 * LOAD_TOLERANCE:g} %): the car did not settle")
-    check_state(loads, loop_gap, travel, 0.0, 1.0, wheels, limits, "at the settled start")
+    check_state(loads, loop_gap, travel, 0.0, 1.0, wheels, limits, None)
 
 
 def check_state(
     loads: Sequence[float] | np.ndarray, loop_gap: float, travel: Sequence[float], vy: float,
-    vx: float, wheels: Sequence[str], limits: Limits, when: str,
+    vx: float, wheels: Sequence[str], limits: Limits, time: float | None,
 ) -> None:
     """One state: loads [N], largest loop gap [m], wheel travel [m] (up > 0) and the CG
-    velocity (vx, vy) [m/s] in vehicle axes. Raises RunFailed naming what failed ``when``."""
+    velocity (vx, vy) [m/s] in vehicle axes. Raises RunFailed naming what failed and
+    when: at ``time`` [s], or at the settled start (None)."""
+    if (loop_gap <= MAX_LOOP_GAP_M and min(loads) > 0.0
+            and max(travel) <= limits.bump_m + limits.crush_m
+            and -min(travel) <= limits.rebound_m + limits.crush_m
+            and abs(math.atan2(vy, vx)) <= limits.max_sideslip):
+        return  # within every limit: what follows names the one broken
+    when = "at the settled start" if time is None else f"at t={time:.3f} s"
     if loop_gap > MAX_LOOP_GAP_M:
         raise RunFailed(f"multibody plant: a kinematic loop is open by {1000 * loop_gap:.2f} mm "
                         f"{when} (limit {1000 * MAX_LOOP_GAP_M:g} mm)")
