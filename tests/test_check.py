@@ -12,7 +12,11 @@ REPO = Path(__file__).resolve().parents[1]
 CHECK = ("check", "--only", "table1", "--workers", "1")  # in-process: sees monkeypatches
 
 
-pytestmark = pytest.mark.usefixtures("fresh_designs")
+# pytest-xdist runs this module on one worker, so that the tests whose designs' inputs are
+# the same share the H-infinity designs (seconds each) through the in-process design cache
+# (pyproject.toml: --dist loadgroup); the test that patches a weight, which the cache's key
+# does not hold, empties it before and after (fresh_designs)
+pytestmark = pytest.mark.xdist_group("check")
 
 
 def test_check_passes_on_main(cli):
@@ -41,6 +45,7 @@ def test_check_fails_when_a_vehicle_parameter_moves(cli, tmp_path):
     assert "check failed" in result.out
 
 
+@pytest.mark.usefixtures("fresh_designs")
 def test_check_fails_when_a_controller_weight_moves(cli, monkeypatch):
     original = weights.paper_offset_weight
     monkeypatch.setattr(weights, "paper_offset_weight", lambda: 1.02 * original())  # W_ye +2 %

@@ -76,6 +76,14 @@ def nominal_gains() -> np.ndarray:
     return gains([])
 
 
+@pytest.fixture(scope="module")
+def nominal_metrics() -> np.ndarray:
+    """The unperturbed lane change's metrics, run once for the three perturbations."""
+    hinf.design.cache_clear()
+    hinf._discrete.cache_clear()
+    return metrics([])
+
+
 @pytest.mark.parametrize("rel", [1e-8, 1e-6, 1e-4])
 @pytest.mark.parametrize("parameter", ["C_f", "W_ye", "speed"])
 def test_controller_gain_is_continuous_in_the_design_inputs(
@@ -87,11 +95,12 @@ def test_controller_gain_is_continuous_in_the_design_inputs(
 
 
 @pytest.mark.parametrize("rel", [7e-9, 1e-6, 1e-4])
-def test_lane_change_metrics_are_continuous_in_the_front_cornering_stiffness(monkeypatch, rel):
+def test_lane_change_metrics_are_continuous_in_the_front_cornering_stiffness(
+    monkeypatch, nominal_metrics, rel
+):
     """The reported case: C_f = 52000 (1 + 7e-9) moved a_y max by 50 % (single-track)."""
-    nominal = metrics([])
     moved = metrics(perturb(monkeypatch, "C_f", rel))
-    change = np.abs(moved / nominal - 1.0)
+    change = np.abs(moved / nominal_metrics - 1.0)
     assert np.max(change) <= LIPSCHITZ * rel + METRIC_FLOOR, dict(zip(METRICS, change, strict=True))
 
 
