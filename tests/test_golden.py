@@ -129,3 +129,19 @@ def test_a_malformed_tolerances_file_is_one_line(tmp_path):
     path.write_text('{"t_s_s": {"abs": -1, "rel": 0}}')
     with pytest.raises(LkbenchError, match=r"tolerances.json: t_s_s: expected"):
         read_tolerances(path)
+
+
+def test_the_shipped_tables_are_those_of_the_golden_run():
+    """results/tables/*.csv, what a reader of the repository sees, hold the golden metrics
+    to the last bit: both are written by the same `lkbench reproduce --update-golden`."""
+    from pathlib import Path
+
+    from lkbench.study.golden import read_golden
+
+    results = Path(__file__).resolve().parents[1] / "results"
+    golden = read_golden(results / "golden" / "metrics.json")
+    shipped = tables_to_json({name: pd.read_csv(results / "tables" / f"{name}.csv")
+                              for name in golden})
+    moved = [(name, i) for name in golden for i, (row, kept) in
+             enumerate(zip(shipped[name], golden[name], strict=True)) if row != kept]
+    assert moved == [], "results/tables differ from results/golden (rows): regenerate both"
