@@ -156,6 +156,16 @@ def test_the_native_state_read_gives_what_mujoco_and_numpy_give(plant: Multibody
         plant.step(0.0, 0.01)
 
 
+def test_a_model_without_its_equality_rows_is_refused_not_read_past_its_rows() -> None:
+    """The native read indexes the constraint rows: with the equalities disabled there are
+    none, which is one line of error, not a read beyond MuJoCo's arrays."""
+    plant = MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions())
+    plant.reset(Pose(0.0, 0.0, 0.0), SPEED)
+    plant.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    with pytest.raises(LkbenchError, match="equality constraints are not all active"):
+        plant.step(0.0, 0.01)
+
+
 def test_a_command_beyond_the_rack_stop_is_held_at_the_lock(plant: MultibodyPlant) -> None:
     # a ramp to 40 deg in 0.2 s (a jump to the lock in one step opens the kinematic loops
     # by 0.9 mm, which the plant's state check refuses)

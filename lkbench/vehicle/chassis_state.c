@@ -63,7 +63,9 @@ static double lk_road_wheel_angle(const mjtNum* r, const mjtNum* q) {
 }
 
 /* The state and signals of the header comment in out (LK_CO_N values). Returns the number
- * of MuJoCo warnings raised so far (then out is not written): the caller reports them. */
+ * of MuJoCo warnings raised so far (then out is not written): the caller reports them; or
+ * -1 (out not written) if the constraint rows of the layout are not all there (an equality
+ * disabled or inactive). */
 int lk_chassis_state(const mjData* d, const int* layout, const double* constants,
                      double* out) {
   int warnings = 0;
@@ -72,6 +74,15 @@ int lk_chassis_state(const mjData* d, const int* layout, const double* constants
   }
   if (warnings) {
     return warnings;
+  }
+  const int* loops = layout + LK_CS_LOOPS;
+  int rows = layout[LK_CS_RACK_ROW] + 1;
+  for (int e = 0; e < layout[LK_CS_NLOOP]; e++) {
+    int end = loops[2 * e] + loops[2 * e + 1];
+    rows = end > rows ? end : rows;
+  }
+  if (rows > d->nefc) {
+    return -1;
   }
   int chassis = layout[LK_CS_CHASSIS];
   const mjtNum* r = d->xmat + 9 * chassis;
@@ -98,7 +109,6 @@ int lk_chassis_state(const mjData* d, const int* layout, const double* constants
   out[LK_CO_STEER_R] = lk_road_wheel_angle(r, d->xmat + 9 * layout[LK_CS_KNUCKLE_R]);
 
   double largest = 0.0;
-  const int* loops = layout + LK_CS_LOOPS;
   for (int e = 0; e < layout[LK_CS_NLOOP]; e++) {
     const mjtNum* pos = d->efc_pos + loops[2 * e];
     double square = 0.0;

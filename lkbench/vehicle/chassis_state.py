@@ -17,6 +17,7 @@ from functools import cache
 import mujoco
 import numpy as np
 
+from lkbench.errors import LkbenchError
 from lkbench.vehicle import tire
 
 LAYOUT_HEADER = 11
@@ -78,5 +79,16 @@ class ChassisStateReader:
 
     def read(self) -> int:
         """Read the current instant into :attr:`values`; return the number of MuJoCo
-        warnings so far (then :attr:`values` is left as it was)."""
-        return int(self._read(*self._arguments))
+        warnings so far (then :attr:`values` is left as it was).
+
+        Raises
+        ------
+        LkbenchError
+            If the equality constraints' rows are not all in ``mjData`` (an equality
+            disabled or made inactive): the loops cannot be checked, the rack not read.
+        """
+        warnings = int(self._read(*self._arguments))
+        if warnings < 0:
+            raise LkbenchError("multibody plant: the model's equality constraints are not all "
+                               "active (mjData has fewer constraint rows than its equalities)")
+        return warnings
