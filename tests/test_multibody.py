@@ -156,6 +156,20 @@ def test_the_native_state_read_gives_what_mujoco_and_numpy_give(plant: Multibody
         plant.step(0.0, 0.01)
 
 
+def test_a_module_built_with_other_state_read_tables_is_refused(monkeypatch) -> None:
+    """The Python side and the built chassis_state.c must agree on the tables' sizes."""
+    from lkbench.vehicle import chassis_state
+
+    chassis_state._library.cache_clear()
+    monkeypatch.setattr(chassis_state, "N_CONSTANTS", chassis_state.N_CONSTANTS + 1)
+    try:
+        with pytest.raises(LkbenchError, match=r"state read has tables of sizes \[11, 7, 14\], "
+                           r"chassis_state.py expects \[11, 8, 14\]"):
+            MultibodyPlant(VehicleFile(), Perturbation(), MultibodyOptions())
+    finally:
+        chassis_state._library.cache_clear()
+
+
 def test_a_model_without_its_equality_rows_is_refused_not_read_past_its_rows() -> None:
     """The native read indexes the constraint rows: with the equalities disabled there are
     none, which is one line of error, not a read beyond MuJoCo's arrays."""

@@ -5,7 +5,7 @@ poses and velocities of the current instant (after ``mj_kinematics``): the CG po
 and yaw, the CG velocity in vehicle axes, the yaw rate, the two front road-wheel angles,
 the largest loop-closure gap, the four wheel travels and the rack force. Its header
 comment states the frames and formulas. Reading them with numpy and Python floats took
-about a quarter of the plant's Python time per period (docs/model.md, "Speed").
+about a quarter of the closed loop's Python time per period (docs/model.md, "Speed").
 """
 
 from __future__ import annotations
