@@ -92,7 +92,12 @@ def _clamp(s_local: float, length: float, start: float, window: Window | None) -
 
 def _offset_from(point: RoadPoint, x: float, y: float) -> float:
     """Signed distance of (x, y) along the left normal of ``point``."""
-    return -(x - point.x) * math.sin(point.heading) + (y - point.y) * math.cos(point.heading)
+    return _normal_offset(point, x, y, math.cos(point.heading), math.sin(point.heading))
+
+
+def _normal_offset(point: RoadPoint, x: float, y: float, cos: float, sin: float) -> float:
+    """:func:`_offset_from` with the heading's cosine and sine given."""
+    return -(x - point.x) * sin + (y - point.y) * cos
 
 
 @dataclass(frozen=True)
@@ -120,7 +125,7 @@ class Line:
         start, cos, sin = self.start, self._cos, self._sin
         along = (x - start.x) * cos + (y - start.y) * sin
         foot = self.at(_clamp(along, self.length, start.s, window))
-        return Projection(foot, -(x - foot.x) * sin + (y - foot.y) * cos)
+        return Projection(foot, _normal_offset(foot, x, y, cos, sin))
 
 
 @dataclass(frozen=True)
