@@ -65,6 +65,26 @@ def test_parallel_pool_gives_the_serial_table(tmp_path):
     assert (noisy["delta_std_deg"] > a[a["noise.yaw_deg"] == 0.0]["delta_std_deg"].max()).all()
 
 
+def test_a_sweep_run_loads_no_plotting_library(tmp_path):
+    """What a sweep's worker imports to run a run (a fresh interpreter: the start a cold
+    pool pays per worker) leaves out matplotlib and scipy.special: a run draws nothing,
+    and a road without a lane shift needs no elliptic integral."""
+    script = (
+        "import json, sys\n"
+        "from pathlib import Path\n"
+        "from lkbench.study.sweep import run_sweep\n"
+        "from lkbench.study.sweep_spec import load_sweep\n"
+        f"sweep = load_sweep({str(_write(tmp_path))!r}, ['cubic'])\n"
+        f"assert run_sweep(sweep, Path({str(tmp_path / 'out')!r}), workers=1).ran == 10\n"
+        "print(json.dumps(sorted(sys.modules)))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          check=True)
+    modules = set(json.loads(proc.stdout.splitlines()[-1]))
+    assert "lkbench.sim.runner" in modules and "pyarrow" in modules  # it did run and store
+    assert not {"matplotlib", "scipy.special"} & modules
+
+
 def test_rerun_skips_what_is_done(tmp_path):
     sweep = load_sweep(str(_write(tmp_path)), ["cubic"])
     first = run_sweep(sweep, tmp_path, workers=1)

@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 import numpy as np
-from scipy.special import ellipeinc
 
 TWO_PI = 2.0 * math.pi
 TRACK_MARGIN_M = 5.0
@@ -261,6 +260,8 @@ class Shift:
         return abs(self.offset) * math.pi**2 / (2.0 * self.base_length**2)
 
     def _arc_length(self, xi: float) -> float:
+        from scipy.special import ellipeinc  # 0.15 s to import: only for a road with a shift
+
         return float(ellipeinc(self._k * xi, self._m)) / self._k
 
     def _derivatives(self, xi: float) -> tuple[float, float, float]:

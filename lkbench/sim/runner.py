@@ -10,10 +10,9 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
-from matplotlib.figure import Figure
 
 from lkbench.outputs import atomic_file, folder_name, output_path, write_directory_atomically
 from lkbench.registry import display_name
@@ -22,7 +21,9 @@ from lkbench.results import json_safe, versions, write_json, write_toml
 from lkbench.scenario.config import Scenario
 from lkbench.sim.loop import ProgressCallback, RunSetup, simulate
 from lkbench.sim.metrics import compute_metrics, settings_for
-from lkbench.sim.plots import run_figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 @dataclass(frozen=True)
@@ -121,6 +122,8 @@ def write_run(result: RunResult, out_dir: Path) -> Path:
 def comparison_figure(results: list[RunResult], failed: Sequence[str] = ()) -> Figure:
     """One figure of several controllers' runs of one scenario on one plant, labelled
     with display names; ``failed`` controllers are named on the figure as left out."""
+    from lkbench.sim.plots import run_figure  # matplotlib: only where a figure is drawn
+
     first = results[0]
     course = first.scenario.course
     names = [display_name(r.setup.controller) for r in results]
