@@ -245,6 +245,9 @@ class Shift:
     """Samples of xi that seed the foot-point search of ``project``."""
 
     def __init__(self, base_length: float, start: RoadPoint, offset: float) -> None:
+        from scipy.special import ellipeinc  # 0.15 s to import: only for a road with a shift
+
+        self._ellipeinc = ellipeinc
         self.base_length = base_length
         self.start = start
         self.offset = offset
@@ -260,9 +263,7 @@ class Shift:
         return abs(self.offset) * math.pi**2 / (2.0 * self.base_length**2)
 
     def _arc_length(self, xi: float) -> float:
-        from scipy.special import ellipeinc  # 0.15 s to import: only for a road with a shift
-
-        return float(ellipeinc(self._k * xi, self._m)) / self._k
+        return float(self._ellipeinc(self._k * xi, self._m)) / self._k
 
     def _derivatives(self, xi: float) -> tuple[float, float, float]:
         """eta, d eta / d xi, d2 eta / d xi2 at ``xi``."""
