@@ -1,11 +1,12 @@
 """Golden comparison: tolerances, missing and extra rows and metrics."""
 
 import math
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from lkbench.study.golden import compare, tables_to_json
+from lkbench.study.golden import compare, read_golden, tables_to_json
 
 GOLDEN = {"table1": [{"controller": "cubic", "delta_max_deg": 1.0, "t_s_s": 2.5},
                      {"controller": "proposed_hinf", "delta_max_deg": 4.0, "t_s_s": None}]}
@@ -134,10 +135,6 @@ def test_a_malformed_tolerances_file_is_one_line(tmp_path):
 def test_the_shipped_tables_are_those_of_the_golden_run():
     """results/tables/*.csv, what a reader of the repository sees, hold the golden metrics
     to the last bit: both are written by the same `lkbench reproduce --update-golden`."""
-    from pathlib import Path
-
-    from lkbench.study.golden import read_golden
-
     results = Path(__file__).resolve().parents[1] / "results"
     golden = read_golden(results / "golden" / "metrics.json")
     shipped = tables_to_json({name: pd.read_csv(results / "tables" / f"{name}.csv")
