@@ -82,11 +82,13 @@ def check_state(
     """One state: loads [N], largest loop gap [m], wheel travel [m] (up > 0) and the CG
     velocity (vx, vy) [m/s] in vehicle axes. Raises RunFailed naming what failed and
     when: at ``time`` [s], or at the settled start (None)."""
+    # fast path while every limit holds: the conjunction of the checks below (keep the two
+    # in step), which run only to name the limit broken
     if (loop_gap <= MAX_LOOP_GAP_M and min(loads) > 0.0
             and max(travel) <= limits.bump_m + limits.crush_m
             and -min(travel) <= limits.rebound_m + limits.crush_m
             and abs(math.atan2(vy, vx)) <= limits.max_sideslip):
-        return  # within every limit: what follows names the one broken
+        return
     when = "at the settled start" if time is None else f"at t={time:.3f} s"
     if loop_gap > MAX_LOOP_GAP_M:
         raise RunFailed(f"multibody plant: a kinematic loop is open by {1000 * loop_gap:.2f} mm "
