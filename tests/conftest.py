@@ -47,9 +47,7 @@ def fresh_designs():
     design's inputs (DesignSpec), which do not hold the weights a test may patch."""
     from lkbench.control import hinf
 
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
+    hinf.clear_design_caches()
     yield
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
+    hinf.clear_design_caches()
 

@@ -247,12 +247,12 @@ def test_infeasible_weights_fail_the_design_in_one_line(cli, tmp_path, monkeypat
     from lkbench.control import hinf, weights
 
     monkeypatch.setattr(weights, "paper_offset_weight", lambda: ct.tf([10.0, 0.1], [1.0, -0.1]))
-    hinf.design.cache_clear()
+    hinf.clear_design_caches()
     out = tmp_path / "out"
     try:
         result = cli("design", "proposed_hinf", "--out", str(out))
     finally:
-        hinf.design.cache_clear()
+        hinf.clear_design_caches()
     assert_clean_failure(result, "H-infinity synthesis failed (undetectable)", out)
 
 

@@ -72,15 +72,14 @@ def metrics(overrides: list[str]) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def nominal_gains() -> np.ndarray:
-    hinf.design.cache_clear()
+    hinf.clear_design_caches()
     return gains([])
 
 
 @pytest.fixture(scope="module")
 def nominal_metrics() -> np.ndarray:
     """The unperturbed lane change's metrics, run once for the three perturbations."""
-    hinf.design.cache_clear()
-    hinf._discrete.cache_clear()
+    hinf.clear_design_caches()
     return metrics([])
 
 
@@ -111,7 +110,7 @@ def test_controller_gain_is_continuous_across_a_power_of_two_balancing_step(monk
     responses = []
     for factor in (1.04, 1.045):
         monkeypatch.setattr(weights, "paper_offset_weight", lambda f=factor: f * nominal_weight())
-        hinf.design.cache_clear()
+        hinf.clear_design_caches()
         responses.append(gains([]))
     change = np.abs(responses[1] / responses[0] - 1.0)
     bound = LIPSCHITZ * 0.005 / 1.04 + GAIN_FLOOR

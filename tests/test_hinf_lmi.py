@@ -1,4 +1,5 @@
-"""Cross-checks of the LMI H∞ synthesis against independent methods."""
+"""Cross-checks of γ_opt: the paper's LMIs (Eqs. 12-14), SLICOT's Riccati γ-iteration and
+the central-controller route of the designs (``riccati``)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import pytest
 from slycot import sb10ad
 from slycot.exceptions import SlycotError
 
-from lkbench.control import lmi, plants
+from lkbench.control import lmi, plants, riccati
+from lkbench.control.blocks import balanced, partition
 from lkbench.control.plants import GeneralizedPlant
 from lkbench.study import design
 from lkbench.vehicle.params import load_vehicle_params
@@ -48,7 +50,7 @@ def riccati_gamma(plant: GeneralizedPlant, gamma_hint: float) -> float:
     equals the independently computed norm of their own closed loop (to 1e-4) count;
     the least γ of those is the reference.
     """
-    part = lmi._balance(lmi._partition(plant))
+    part = balanced(partition(plant))
     nz, ny, nu = part.c1.shape[0], plant.nmeas, plant.ncon
     b_all = np.hstack([part.b1, part.b2])
     c_all = np.vstack([part.c1, part.c2])
@@ -75,74 +77,36 @@ def riccati_gamma(plant: GeneralizedPlant, gamma_hint: float) -> float:
 
 @pytest.mark.parametrize("eps", [1e-2, 1e-3, 1e-4])
 def test_regularised_lmi_gamma_matches_riccati(lane_plant, eps):
-    regularised = plants.with_measurement_noise(lane_plant, eps)
+    regularised = plants.with_measurement_noise(lane_plant, [eps] * lane_plant.nmeas)
     gamma_lmi = lmi.gamma_optimal(regularised)
     gamma_ric = riccati_gamma(regularised, gamma_lmi)
     assert gamma_lmi == pytest.approx(gamma_ric, rel=1e-2)
+    # the bisection of the designs: a third method, at least as low as both (SB10AD and
+    # Clarabel stop high) and within their accuracy
+    gamma_bisection = riccati.gamma_optimal(regularised)
+    assert gamma_bisection <= min(gamma_lmi, gamma_ric) * (1 + 1e-6)
+    assert gamma_bisection == pytest.approx(gamma_ric, rel=1e-2)
 
 
 def test_singular_lmi_gamma_is_the_regularised_limit(lane_plant):
     """D21 = 0: the LMI optimum is the ε -> 0 limit of the regularised Riccati optimum."""
     gamma_lmi = lmi.gamma_optimal(lane_plant)
-    regularised = plants.with_measurement_noise(lane_plant, 1e-4)
+    regularised = plants.with_measurement_noise(lane_plant, [1e-4] * lane_plant.nmeas)
     assert gamma_lmi == pytest.approx(riccati_gamma(regularised, gamma_lmi), rel=1e-2)
 
 
-@pytest.fixture(scope="module")
-def lane_design(lane_plant) -> lmi.SynthesisResult:
-    return lmi.synthesize(lane_plant, sample_time=DT)
-
-
-def test_lane_controller_is_verified(lane_plant, lane_design):
-    result = lane_design
-    assert result.closed_loop_stable
-    assert result.gamma == pytest.approx(result.gamma_opt * 1.05)
-    norm = ct.norm(lane_plant.system.lft(result.controller, nu=1, ny=lane_plant.nmeas), p="inf")
-    assert norm <= result.gamma * (1 + 1e-3)
-    assert result.closed_loop_hinf_norm == pytest.approx(norm, rel=1e-6)
-
-
-def test_lane_controller_is_stable_strictly_proper_and_within_the_nyquist_disk(lane_design):
-    poles = np.linalg.eigvals(lane_design.controller.A)
-    assert lane_design.controller_stable and np.all(poles.real < 0)
-    assert lane_design.strictly_proper and not np.any(lane_design.controller.D)
-    assert np.all(np.abs(poles) <= np.pi / DT * (1 + 1e-6))
-
-
-def test_lane_sampled_loop_is_stable(lane_plant, lane_design):
-    """Recomputed here: plant ZOH at DT, controller Tustin, u = K y."""
-    sys, ny = lane_plant.system, lane_plant.nmeas
-    p22 = ct.c2d(ct.ss(sys.A, sys.B[:, -1:], sys.C[-ny:], sys.D[-ny:, -1:]), DT, "zoh")
-    k_d = ct.c2d(lane_design.controller, DT, "tustin")
-    a_loop = np.block([
-        [p22.A + p22.B @ k_d.D @ p22.C, p22.B @ k_d.C],
-        [k_d.B @ p22.C, k_d.A],
-    ])  # fmt: skip
-    radius = np.max(np.abs(np.linalg.eigvals(a_loop)))
-    assert radius < 1.0
-    assert lane_design.sampled_loop_stable
-    assert lane_design.sampled_loop_radius == pytest.approx(radius, abs=1e-9)
-
-
-def test_lane_norm_matches_a_frequency_sweep(lane_plant, lane_design):
-    peak, _ = design.sweep_peak(lane_plant, lane_design.controller)
-    assert lane_design.closed_loop_hinf_norm * (1 - 1e-3) <= peak
-    assert peak <= lane_design.closed_loop_hinf_norm * (1 + 1e-6)
-
-
-def test_frequencywise_bound_is_below_gamma_opt_and_shows_where_it_is_pinned(
-    lane_plant, lane_design
-):
+def test_frequencywise_bound_is_below_gamma_opt_and_shows_where_it_is_pinned(lane_plant):
     """The proposed optimum is pinned at DC (steady cornering forces ψ_e), the heading one
     is not: its bound peaks near 1 rad/s and is small at DC."""
     omegas = np.logspace(-5, 3, 801)
     bound = lmi.frequencywise_lower_bound(lane_plant, omegas)
-    assert bound.max() <= lane_design.gamma_opt * (1 + 1e-6)
+    gamma_opt = lmi.gamma_optimal(lane_plant)
+    assert bound.max() <= gamma_opt * (1 + 1e-6)
     if lane_plant.nmeas == 2:  # proposed
-        assert bound[0] == pytest.approx(lane_design.gamma_opt, rel=1e-3)
+        assert bound[0] == pytest.approx(gamma_opt, rel=1e-3)
     else:
         assert 0.5 < omegas[np.argmax(bound)] < 3.0
-        assert bound[0] < 0.05 * lane_design.gamma_opt
+        assert bound[0] < 0.05 * gamma_opt
 
 
 def skogestad_mixed_sensitivity() -> GeneralizedPlant:
@@ -161,76 +125,16 @@ def skogestad_mixed_sensitivity() -> GeneralizedPlant:
 
 
 def test_textbook_gamma():
-    """The reconstruction puts the S/KS controller's near-integrator (the weight's pole
-    at -1e-3) just right of the origin; the option lets it through, reported unstable."""
+    """The book's γ = 1.37 by the LMIs and by SLICOT (D11 != 0: not the designs' route)."""
     plant = skogestad_mixed_sensitivity()
-    result = lmi.synthesize(plant, lmi.SynthesisOptions(allow_unstable_controller=True))
-    assert result.gamma_opt == pytest.approx(1.37, rel=5e-3)
-    assert result.gamma_opt == pytest.approx(riccati_gamma(plant, result.gamma_opt), rel=5e-3)
-    assert result.closed_loop_stable
-    assert result.closed_loop_hinf_norm <= result.gamma * (1 + 1e-3)
-    poles = np.linalg.eigvals(result.controller.A)
-    assert result.controller_stable == bool(np.all(poles.real < 0))
-
-
-def test_unstabilisable_plant_is_refused():
-    # mode at s = +1 that u cannot move
-    plant = ct.ss(
-        [[1.0, 0.0], [0.0, -1.0]],
-        [[1.0, 0.0], [0.0, 1.0]],
-        [[1.0, 1.0], [1.0, 1.0]],
-        [[0.0, 1.0], [0.0, 0.0]],
-    )
-    with pytest.raises(lmi.SynthesisError, match="unstabilisable"):
-        lmi.synthesize(GeneralizedPlant(plant, nmeas=1, ncon=1))
-
-
-def test_wrong_dimensions_are_refused(vehicle):
-    plant = plants.proposed_plant(vehicle, SPEED, PREVIEW)
-    with pytest.raises(lmi.SynthesisError, match="dimensions"):
-        lmi.synthesize(GeneralizedPlant(plant.system, nmeas=5, ncon=1))
+    gamma_opt = lmi.gamma_optimal(plant)
+    assert gamma_opt == pytest.approx(1.37, rel=5e-3)
+    assert gamma_opt == pytest.approx(riccati_gamma(plant, gamma_opt), rel=5e-3)
 
 
 def test_solver_failure_is_reported():
-    plant = skogestad_mixed_sensitivity()
     with pytest.raises(lmi.SynthesisError, match="solver"):
-        lmi.synthesize(plant, lmi.SynthesisOptions(solver="GLPK"))
-
-
-def test_infeasible_gamma_is_reported():
-    """Below γ_opt no controller exists."""
-    part = lmi._balance(lmi._partition(skogestad_mixed_sensitivity()))
-    with pytest.raises(lmi.SynthesisError, match="infeasible"):
-        lmi._controller_matrices(part, 1.2, lmi.SynthesisOptions(), True, None, 1.0, {})
-
-
-def test_unverified_controller_is_refused():
-    plant = skogestad_mixed_sensitivity()
-    opts = lmi.SynthesisOptions(allow_unstable_controller=True)
-    result = lmi.synthesize(plant, opts)
-    with pytest.raises(lmi.SynthesisError, match="closed-loop norm"):
-        lmi._verify(plant, result.controller, result.gamma / 2, opts, None)
-    destabilising = ct.ss([], [], [], [[10.0]])
-    with pytest.raises(lmi.SynthesisError, match="closed-loop stability"):
-        lmi._verify(plant, destabilising, result.gamma, opts, None)
-    with pytest.raises(lmi.SynthesisError, match="sampled-data stability"):
-        lmi._verify(plant, result.controller, result.gamma, opts, 0.5)
-
-
-def test_unstable_controller_is_refused_unless_allowed():
-    """An unstable controller that stabilises the loop: the plant 1/(s - 1) in the
-    error-feedback form of ``augw`` with K = 3 (s + 2)/(s - 0.5) (closed loop
-    s^2 + 1.5 s + 6.5, stable)."""
-    g = ct.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]])
-    plant = GeneralizedPlant(ct.augw(g, ct.tf(1, 1), ct.tf(1, 1)), nmeas=1, ncon=1)
-    k = ct.ss(ct.tf([3.0, 6.0], [1.0, -0.5]))
-    closed = plant.system.lft(k, nu=1, ny=1)
-    gamma = 2 * ct.norm(closed, p="inf")
-    with pytest.raises(lmi.SynthesisError, match="controller stability"):
-        lmi._verify(plant, k, gamma, lmi.SynthesisOptions(), None)
-    allowed = lmi._verify(plant, k, gamma, lmi.SynthesisOptions(allow_unstable_controller=True),
-                          None)
-    assert np.max(allowed.controller_poles.real) == pytest.approx(0.5)
+        lmi.gamma_optimal(skogestad_mixed_sensitivity(), lmi.LmiOptions(solver="GLPK"))
 
 
 @pytest.mark.parametrize("speed", [5.0, 22.0])
@@ -240,5 +144,9 @@ def test_proposed_gamma_opt_is_the_dc_value_of_the_forced_yaw_error(vehicle, spe
     beta_per_rho = vehicle.b - vehicle.mass * vehicle.a * speed**2 / (
         2 * vehicle.cornering_stiffness_rear * vehicle.wheelbase)
     expected = 5e4 * abs(PREVIEW + beta_per_rho)
-    gamma_opt = lmi.gamma_optimal(plants.proposed_plant(vehicle, speed, PREVIEW))
-    assert gamma_opt == pytest.approx(expected, rel=1e-3)
+    plant = plants.proposed_plant(vehicle, speed, PREVIEW)
+    assert lmi.gamma_optimal(plant) == pytest.approx(expected, rel=1e-3)
+    # the design plant (noise channel, W_ye emphasised) is pinned at the same value
+    noisy = plants.with_measurement_noise(
+        plants.proposed_plant(vehicle, speed, PREVIEW, offset_emphasis=34.0), [0.0175, 0.01])
+    assert riccati.gamma_optimal(noisy) == pytest.approx(expected, rel=1e-6)

@@ -1,26 +1,34 @@
 """The paper's two H∞ lateral controllers, ``heading_hinf`` and ``proposed_hinf``.
 
-Both are designed by LMI synthesis (``lkbench.control.lmi``) on the nominal vehicle at
-the scenario speed, preview distance and control sample time (the sampled-data loop is
-part of the verification), discretised with the Tustin rule, and run as a discrete
-state-space filter from the measurements to the road-wheel angle δ [rad] (positive
-left, ISO 8855) with observer-based anti-windup: the state update is corrected by
-H (δ_applied − δ_cmd), where δ_applied is ``Measurement.steer_applied`` (the command of
-the last period after the steering limits) and H is the gain of a Kalman predictor of
-the controller's own output (``anti_windup_gain``).
+Both are designed (``lkbench.control.synthesis``) on the nominal vehicle at the scenario
+speed, preview distance and control sample time, on the paper's generalized plant with a
+measurement-noise channel of the paper's own sensor noise (Table 4: ±1° of yaw, ±0.01 m
+of position), which makes the problem regular: the controller is the central
+(minimum-entropy) one at γ = γ_opt (1 + backoff), unique. It is discretised with the
+Tustin rule and run as a discrete state-space filter from the measurements to the
+road-wheel angle δ [rad] (positive left, ISO 8855) with observer-based anti-windup: the
+state update is corrected by H (δ_applied − δ_cmd), where δ_applied is
+``Measurement.steer_applied`` and H is the gain of a Kalman predictor of the controller's
+own output (``anti_windup_gain``).
 
-- ``heading_hinf`` measures β_e = ``target_heading`` [rad].
+- ``heading_hinf`` measures β_e = ``target_heading`` [rad] (noise √(yaw² + (position/L)²)).
 - ``proposed_hinf`` measures [ψ_e, y_e] = [``preview_yaw_error`` [rad],
-  ``lateral_offset_cg`` [m]] (option ``offset_point = "preview"``: y_e is
-  ``preview_offset`` instead, the signal of the row printed in Eq. 21).
+  ``lateral_offset_cg`` [m]] (noise yaw, position; option ``offset_point = "preview"``:
+  y_e is ``preview_offset`` instead, the signal of the row printed in Eq. 21). Its bound
+  is pinned at DC and leaves the controller free, so the member is chosen by one stated
+  parameter, ``offset_emphasis`` (W_ye × that factor in the entropy criterion; it does not
+  change γ_opt), calibrated to the paper's proposed lane-change row (docs/control.md);
+  its modes slower than ``PROPOSED_SLOW_FLOOR`` (the weights' near-integrators, 1000 s)
+  are removed.
 
 Options (scenario table ``[controllers.<name>]``): ``backoff`` (γ = γ_opt (1 + backoff),
-default 0.05), ``anti_windup`` (default true), ``allow_unstable_controller`` (default
-false; the design report states whether the controller is stable) and, for
-``proposed_hinf``, ``offset_point`` ("cg" | "preview").
+default 0.05; larger ones follow automatically if a check fails), ``anti_windup``
+(default true), ``allow_unstable_controller`` (default false), ``sensor_noise_yaw_deg``
+(1), ``sensor_noise_position_m`` (0.01) and, for ``proposed_hinf``, ``offset_point``
+("cg" | "preview") and ``offset_emphasis``.
 
-Designs are cached in memory by their inputs, so a sweep that builds a controller per
-run solves each distinct design once.
+Designs are cached in memory by their inputs, failures too, so a sweep that builds a
+controller per run solves each distinct design once.
 """
 
 from __future__ import annotations
@@ -37,7 +45,9 @@ from scipy.linalg import solve_discrete_are
 
 from lkbench.control import plants
 from lkbench.control.context import ControllerContext
-from lkbench.control.lmi import SynthesisOptions, SynthesisResult, synthesize
+from lkbench.control.blocks import SynthesisError
+from lkbench.control.lmi import gamma_lower_bound
+from lkbench.control.synthesis import SynthesisOptions, SynthesisResult, synthesize
 from lkbench.errors import LkbenchError
 from lkbench.interfaces import Measurement
 from lkbench.validation import StrictModel, validate
@@ -47,18 +57,31 @@ HEADING = "heading_hinf"
 PROPOSED = "proposed_hinf"
 
 
+OFFSET_EMPHASIS = 34.0
+"""Default ``offset_emphasis`` of ``proposed_hinf`` [-], fitted to the paper's Table 1 row
+(``lkbench.study.proposed_fit``; docs/control.md)."""
+PROPOSED_SLOW_FLOOR = 0.05
+"""[rad/s] Modes of the proposed controller slower than this are removed: the copies of the
+weights' near-integrators (−0.001 rad/s), which cannot act within a run."""
+FALLBACK_BACKOFFS = (0.1, 0.2, 0.5, 1.0)
+"""Back-offs tried after the design's own when a check fails (synthesis.SynthesisOptions)."""
+
+
 class HinfOptions(StrictModel):
     """Options of an H∞ controller."""
 
     backoff: float = Field(default=0.05, ge=0.0, le=1.0)
     anti_windup: bool = True
     allow_unstable_controller: bool = False
+    sensor_noise_yaw_deg: float = Field(default=1.0, gt=0.0, le=30.0)
+    sensor_noise_position_m: float = Field(default=0.01, gt=0.0, le=10.0)
 
 
 class ProposedOptions(HinfOptions):
     """Options of ``proposed_hinf``."""
 
     offset_point: Literal["cg", "preview"] = "cg"
+    offset_emphasis: float = Field(default=OFFSET_EMPHASIS, ge=1.0, le=1e4)
 
 
 @dataclass(frozen=True)
@@ -73,14 +96,39 @@ class DesignSpec:
     backoff: float
     allow_unstable_controller: bool = False
     offset_point: plants.OffsetPoint = "cg"
+    offset_emphasis: float = 1.0
+    sensor_noise_yaw: float = float(np.radians(1.0))
+    """[rad]"""
+    sensor_noise_position: float = 0.01
+    """[m]"""
 
-    def plant(self) -> plants.GeneralizedPlant:
-        """The generalized plant with the paper's weights."""
+    def paper_plant(self) -> plants.GeneralizedPlant:
+        """The generalized plant with the paper's weights (no noise channel, no emphasis)."""
         if self.controller == HEADING:
             return plants.heading_plant(self.vehicle, self.speed, self.preview_distance)
         return plants.proposed_plant(
             self.vehicle, self.speed, self.preview_distance, self.offset_point
         )
+
+    def plant(self) -> plants.GeneralizedPlant:
+        """The plant the controller is designed on: the paper's, W_ye × ``offset_emphasis``
+        (proposed), with the measurement-noise channel (``noise_amplitudes``)."""
+        if self.controller == HEADING:
+            base = self.paper_plant()
+        else:
+            base = plants.proposed_plant(
+                self.vehicle, self.speed, self.preview_distance, self.offset_point,
+                self.offset_emphasis,
+            )
+        return plants.with_measurement_noise(base, self.noise_amplitudes())
+
+    def noise_amplitudes(self) -> list[float]:
+        """Noise amplitude of each measurement [rad or m]: ψ_e ← yaw, y_e ← position,
+        β_e = Y_e/L ← yaw and position/L (independent, root sum of squares)."""
+        if self.controller == HEADING:
+            return [float(np.hypot(self.sensor_noise_yaw,
+                                   self.sensor_noise_position / self.preview_distance))]
+        return [self.sensor_noise_yaw, self.sensor_noise_position]
 
     def measurements(self) -> Callable[[Measurement], list[float]]:
         """The function that picks the design's measurement vector y."""
@@ -104,6 +152,7 @@ def design_spec(
 ) -> DesignSpec:
     """The design inputs of controller ``name`` (``options`` validated if not given)."""
     options = options or hinf_options(name, context)
+    proposed = isinstance(options, ProposedOptions)
     return DesignSpec(
         name,
         context.vehicle,
@@ -112,17 +161,42 @@ def design_spec(
         context.control_dt,
         options.backoff,
         options.allow_unstable_controller,
-        getattr(options, "offset_point", "cg"),
+        options.offset_point if proposed else "cg",
+        options.offset_emphasis if proposed else 1.0,
+        float(np.radians(options.sensor_noise_yaw_deg)),
+        options.sensor_noise_position_m,
     )
+
+
+def design(spec: DesignSpec) -> SynthesisResult:
+    """The verified continuous-time design, sampled-data loop included (cached by ``spec``,
+    a failure too: its ``SynthesisError`` is raised again without solving)."""
+    outcome = _design_outcome(spec)
+    if isinstance(outcome, SynthesisError):
+        raise outcome
+    return outcome
 
 
 @functools.lru_cache(maxsize=64)
-def design(spec: DesignSpec) -> SynthesisResult:
-    """The verified continuous-time design, sampled-data loop included (cached by ``spec``)."""
+def _design_outcome(spec: DesignSpec) -> SynthesisResult | SynthesisError:
+    backoffs = (spec.backoff, *(b for b in FALLBACK_BACKOFFS if b > spec.backoff))
     options = SynthesisOptions(
-        backoff=spec.backoff, allow_unstable_controller=spec.allow_unstable_controller
+        backoffs=backoffs,
+        slow_mode_floor=None if spec.controller == HEADING else PROPOSED_SLOW_FLOOR,
+        allow_unstable_controller=spec.allow_unstable_controller,
     )
-    return synthesize(spec.plant(), options, spec.control_dt)
+    try:
+        return synthesize(
+            spec.plant(), options, spec.control_dt, gamma_lower_bound(spec.paper_plant())
+        )
+    except SynthesisError as exc:
+        return exc
+
+
+def clear_design_caches() -> None:
+    """Forget every cached design and discretisation (after patching a weight, say)."""
+    _design_outcome.cache_clear()
+    _discrete.cache_clear()
 
 
 @dataclass(frozen=True)

@@ -155,17 +155,20 @@ def weighted_plant(
     return GeneralizedPlant(system=system, nmeas=ny, ncon=1)
 
 
-def with_measurement_noise(plant: GeneralizedPlant, eps: float) -> GeneralizedPlant:
-    """The regularised plant: each measurement gets its own noise input, y += eps*n.
+def with_measurement_noise(plant: GeneralizedPlant, amplitudes: Sequence[float]) -> GeneralizedPlant:
+    """The plant with a noise input per measurement: y_i += amplitudes[i] · n_i.
 
-    Noise inputs are appended to the disturbances (before the controls), which makes
-    D21 = [0, eps*I] full row rank so Riccati-based synthesis applies.
+    ``amplitudes`` are in the units of each measurement (rad, m). The noise inputs are
+    appended to the disturbances (before the controls), which makes D21 = [0, diag(amplitudes)]
+    full row rank, so the Riccati route applies.
     """
     sys, nmeas, ncon = plant.system, plant.nmeas, plant.ncon
+    if len(amplitudes) != nmeas or not all(a > 0.0 for a in amplitudes):
+        raise ValueError(f"need {nmeas} positive noise amplitudes (got {list(amplitudes)})")
     nw = sys.ninputs - ncon
     nz = sys.noutputs - nmeas
     b_mat = np.hstack([sys.B[:, :nw], np.zeros((sys.nstates, nmeas)), sys.B[:, nw:]])
-    noise = np.vstack([np.zeros((nz, nmeas)), eps * np.eye(nmeas)])
+    noise = np.vstack([np.zeros((nz, nmeas)), np.diag(amplitudes)])
     d_mat = np.hstack([sys.D[:, :nw], noise, sys.D[:, nw:]])
     return GeneralizedPlant(ct.ss(sys.A, b_mat, sys.C, d_mat), nmeas=nmeas, ncon=ncon)
 
@@ -177,13 +180,20 @@ def _positive_length(preview_distance: float) -> float:
 
 
 def proposed_plant(
-    vehicle: VehicleParams, speed: float, preview_distance: float, offset_point: OffsetPoint = "cg"
+    vehicle: VehicleParams,
+    speed: float,
+    preview_distance: float,
+    offset_point: OffsetPoint = "cg",
+    offset_emphasis: float = 1.0,
 ) -> GeneralizedPlant:
-    """Generalized plant of the proposed controller with the paper's weights Eqs. (23)-(24)."""
+    """Generalized plant of the proposed controller with the paper's weights Eqs. (23)-(24).
+
+    ``offset_emphasis`` [-] multiplies W_ye (1: the paper's plant; docs/control.md).
+    """
     model = proposed_model(vehicle, speed, preview_distance, offset_point)
     return weighted_plant(
         model,
-        [weights.paper_yaw_error_weight(), weights.paper_offset_weight()],
+        [weights.paper_yaw_error_weight(), offset_emphasis * weights.paper_offset_weight()],
         weights.paper_input_weight(),
     )
 

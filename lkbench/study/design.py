@@ -1,14 +1,18 @@
 """Design report and Fig. 6 of the H∞ controllers (``lkbench design CONTROLLER``).
 
-The report is a JSON-ready dict: γ_opt and γ used (units of the weighted closed loop
-from the curvature ρ [1/m] to the performance outputs), a frequency-wise lower bound on
-γ_opt and the frequency where it peaks (where the optimum is pinned), the independently computed
-closed-loop H∞ norm (SLICOT AB13DD) and the peak of a frequency sweep of the same loop
-with its frequency, controller order, poles [rad/s], stability and gain |K(jω)| (the
-largest singular value: the proposed controller has two inputs), closed-loop
-stability and poles [rad/s], the sampled-data loop at the control rate, solver status
-and times [s], and the steady-state response to a constant curvature on the linear
-lane model (y_cg and ψ_e per unit curvature, [m^2] and [m]).
+The report is a JSON-ready dict: the design problem (measurement-noise amplitudes, the
+proposed design's offset emphasis), γ_opt and γ used with the back-off (units of the
+weighted closed loop from the curvature ρ [1/m] and the measurement noise to the
+performance outputs), a frequency-wise lower bound on the paper's γ_opt (ρ alone) and the
+frequency where it peaks, the independently computed closed-loop H∞ norm (SLICOT AB13DD)
+of the design plant and of the paper's plant (ρ to the paper's weighted outputs), the peak
+of a frequency sweep of the design loop with its frequency, controller order, poles
+[rad/s], stability and gain |K(jω)| (the largest singular value: the proposed controller
+has two inputs), the modes residualised above the Nyquist frequency and removed below the
+slow floor, closed-loop stability and poles [rad/s], the slowest mode of the vehicle's
+loop (lane model and controller, without the weights), the sampled-data loop at the
+control rate, CPU times [s], and the steady-state response to a constant curvature on the
+linear lane model (y_cg and ψ_e per unit curvature, [m^2] and [m]).
 
 Fig. 6 is the magnitude of the closed-loop responses from ρ to the look-down offset
 y_cg and to the look-ahead yaw error ψ_e on the linear lane model
@@ -55,21 +59,26 @@ def design_report(name: str, context: ControllerContext) -> dict[str, Any]:
     closed = _lane_closed_loop(context, result.controller, _measured(spec))
     steady_y_cg, steady_psi_e = np.real(ct.dcgain(closed)).ravel()
     peak, peak_frequency = sweep_peak(spec.plant(), result.controller)
-    bound = lmi.frequencywise_lower_bound(spec.plant(), SWEEP)
+    paper = spec.paper_plant()
+    bound = lmi.frequencywise_lower_bound(paper, SWEEP)
+    paper_loop = paper.system.lft(result.controller, nu=paper.ncon, ny=paper.nmeas)
+    vehicle_loop = np.linalg.eigvals(closed.A)
     return {
         "controller": name,
         "speed_m_s": context.speed,
         "preview_distance_m": context.preview_distance,
         "control_dt_s": context.control_dt,
-        "backoff": spec.backoff,
         "offset_point": spec.offset_point if name == hinf.PROPOSED else None,
+        "offset_emphasis": spec.offset_emphasis if name == hinf.PROPOSED else None,
+        "noise_amplitudes": spec.noise_amplitudes(),
+        "backoff": result.backoff,
+        "backoff_requested": spec.backoff,
         "gamma_opt": result.gamma_opt,
         "gamma": result.gamma,
-        "gamma_lower_bound": float(bound.max()),
-        "gamma_lower_bound_frequency_rad_s": float(SWEEP[int(np.argmax(bound))]),
-        "output_scale": result.output_scale,
-        "trace_weight": result.trace_weight,
+        "paper_gamma_lower_bound": float(bound.max()),
+        "paper_gamma_lower_bound_frequency_rad_s": float(SWEEP[int(np.argmax(bound))]),
         "closed_loop_hinf_norm": result.closed_loop_hinf_norm,
+        "paper_closed_loop_hinf_norm": float(ct.norm(paper_loop, p="inf")),
         "closed_loop_sweep_peak": peak,
         "closed_loop_peak_frequency_rad_s": peak_frequency,
         "controller_order": int(result.controller.nstates),
@@ -77,6 +86,8 @@ def design_report(name: str, context: ControllerContext) -> dict[str, Any]:
         "allow_unstable_controller": spec.allow_unstable_controller,
         "controller_stable": result.controller_stable,
         "controller_poles": _pairs(result.controller_poles),
+        "residualised_modes": _pairs(result.residualised_modes),
+        "removed_slow_modes": _pairs(result.removed_slow_modes),
         "controller_gain": {
             "omega_rad_s": list(GAIN_FREQUENCIES),
             "sigma_max": controller_gains(result.controller, GAIN_FREQUENCIES),
@@ -84,11 +95,11 @@ def design_report(name: str, context: ControllerContext) -> dict[str, Any]:
         },
         "closed_loop_stable": result.closed_loop_stable,
         "closed_loop_poles": _pairs(result.closed_loop_poles),
+        "vehicle_loop_slowest_mode_rad_s": float(np.min(np.abs(vehicle_loop))),
         "sampled_loop_stable": result.sampled_loop_stable,
         "sampled_loop_spectral_radius": result.sampled_loop_radius,
         "solve_time_s": float(sum(result.timings.values())),
         "timings_s": dict(result.timings),
-        "solver_status": dict(result.solver_status),
         "steady_y_cg_per_curvature_m2": float(steady_y_cg),
         "steady_psi_e_per_curvature_m": float(steady_psi_e),
     }
