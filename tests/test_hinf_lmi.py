@@ -12,7 +12,6 @@ from slycot.exceptions import SlycotError
 from lkbench.control import lmi, plants, riccati
 from lkbench.control.blocks import balanced, partition
 from lkbench.control.plants import GeneralizedPlant
-from lkbench.study import design
 from lkbench.vehicle.params import load_vehicle_params
 
 SPEED = 22.0

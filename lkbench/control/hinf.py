@@ -44,8 +44,8 @@ from pydantic import Field
 from scipy.linalg import solve_discrete_are
 
 from lkbench.control import plants
-from lkbench.control.context import ControllerContext
 from lkbench.control.blocks import SynthesisError
+from lkbench.control.context import ControllerContext
 from lkbench.control.lmi import gamma_lower_bound
 from lkbench.control.synthesis import SynthesisOptions, SynthesisResult, synthesize
 from lkbench.errors import LkbenchError
@@ -152,7 +152,10 @@ def design_spec(
 ) -> DesignSpec:
     """The design inputs of controller ``name`` (``options`` validated if not given)."""
     options = options or hinf_options(name, context)
-    proposed = isinstance(options, ProposedOptions)
+    point, emphasis = (
+        (options.offset_point, options.offset_emphasis)
+        if isinstance(options, ProposedOptions) else ("cg", 1.0)
+    )
     return DesignSpec(
         name,
         context.vehicle,
@@ -161,8 +164,8 @@ def design_spec(
         context.control_dt,
         options.backoff,
         options.allow_unstable_controller,
-        options.offset_point if proposed else "cg",
-        options.offset_emphasis if proposed else 1.0,
+        point,
+        emphasis,
         float(np.radians(options.sensor_noise_yaw_deg)),
         options.sensor_noise_position_m,
     )

@@ -155,7 +155,9 @@ def weighted_plant(
     return GeneralizedPlant(system=system, nmeas=ny, ncon=1)
 
 
-def with_measurement_noise(plant: GeneralizedPlant, amplitudes: Sequence[float]) -> GeneralizedPlant:
+def with_measurement_noise(
+    plant: GeneralizedPlant, amplitudes: Sequence[float]
+) -> GeneralizedPlant:
     """The plant with a noise input per measurement: y_i += amplitudes[i] · n_i.
 
     ``amplitudes`` are in the units of each measurement (rad, m). The noise inputs are

@@ -116,7 +116,7 @@ def _achieves(level: _Level) -> tuple[np.ndarray, np.ndarray] | None:
 def check_regular(plant: GeneralizedPlant) -> Partition:
     """The plant's blocks, if the Riccati route applies to it (else ``SynthesisError``)."""
     part = partition(plant)
-    _, nw, nu, nz, ny = part.sizes
+    _, _, nu, _, ny = part.sizes
     if np.any(part.d11) or np.any(part.d22):
         raise SynthesisError("dimensions", "the Riccati route needs D11 = 0 and D22 = 0")
     if np.linalg.matrix_rank(part.d12) < nu or np.linalg.matrix_rank(part.d21) < ny:
