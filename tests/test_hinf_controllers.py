@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from pathlib import Path
 
 import control as ct
@@ -13,7 +12,7 @@ import pytest
 
 from lkbench.control import hinf, plants
 from lkbench.control.context import DEFAULT_STEERING
-from lkbench.errors import ConfigError, LkbenchError
+from lkbench.errors import ConfigError, LkbenchError, RunFailed
 from lkbench.interfaces import Measurement
 from lkbench.registry import ControllerContext, controller_factory
 from lkbench.scenario.config import load_scenario
@@ -109,11 +108,29 @@ def test_anti_windup_gain_gives_a_stable_observer(context):
         assert np.max(np.abs(np.linalg.eigvals(observer))) < 1.0
 
 
-def test_design_is_cached(context):
-    controller_factory(hinf.PROPOSED)(context)
-    start = time.perf_counter()
-    controller_factory(hinf.PROPOSED)(context)
-    assert time.perf_counter() - start < 0.01
+@pytest.mark.usefixtures("fresh_designs")
+def test_design_is_cached_and_so_is_a_failure(context, monkeypatch):
+    """The synthesis runs once per distinct design, a failed one too (counted, not timed)."""
+    calls = []
+    synthesize = hinf.synthesize
+
+    def counted(*args, **kwargs):
+        calls.append(args)
+        return synthesize(*args, **kwargs)
+
+    monkeypatch.setattr(hinf, "synthesize", counted)
+    for _ in range(2):
+        controller_factory(hinf.PROPOSED)(context)
+    assert len(calls) == 1
+    failing = ControllerContext(context.vehicle, SPEED, PREVIEW, DT,
+                                {"backoff": 0.0, "sensor_noise_yaw_deg": 1e-9})
+    monkeypatch.setattr(hinf, "FALLBACK_BACKOFFS", ())
+    errors = []
+    for _ in range(2):
+        with pytest.raises(LkbenchError) as error:
+            hinf.design(hinf.design_spec(hinf.HEADING, failing))
+        errors.append(error.value)
+    assert len(calls) == 2 and errors[0] is errors[1]
 
 
 def test_wrong_step_is_refused(context):
@@ -156,15 +173,21 @@ def test_design_report_and_figure(context, tmp_path):
 
 @pytest.mark.parametrize("name", [hinf.HEADING, hinf.PROPOSED])
 def test_designs_at_the_lane_change_settings_pass_every_check(name):
-    """22 m/s, the scenario's L and rate: stable controller and loops, γ <= 1.05 γ_opt."""
+    """22 m/s, the scenario's L and rate: stable controller and loops, γ <= 1.1 γ_opt (the
+    proposed design takes the first fallback back-off); heading strictly proper, proposed
+    with the direct gain of its residualised fast mode."""
     scenario = load_scenario("lane_change")
     context = design.scenario_context(scenario, name)
     report = design.design_report(name, context)
     assert report["preview_distance_m"] == scenario.spec.control.preview_distance_m
     assert report["controller_stable"] and report["closed_loop_stable"]
-    assert report["sampled_loop_stable"] and report["controller_strictly_proper"]
-    assert report["gamma"] <= 1.05 * report["gamma_opt"] * (1 + 1e-12)
-    assert report["closed_loop_hinf_norm"] <= report["gamma"] * (1 + 1e-3)
+    assert report["sampled_loop_stable"]
+    assert report["controller_strictly_proper"] == (name == hinf.HEADING)
+    assert report["gamma"] == pytest.approx((1 + report["backoff"]) * report["gamma_opt"])
+    assert report["backoff"] == (0.05 if name == hinf.HEADING else 0.1)
+    assert report["closed_loop_hinf_norm"] <= report["gamma"]
+    assert report["paper_closed_loop_hinf_norm"] <= report["closed_loop_hinf_norm"]
+    assert report["vehicle_loop_slowest_mode_rad_s"] > 0.05
     poles = [complex(re, im) for re, im in report["controller_poles"]]
     assert len(poles) == report["controller_order"] and all(p.real < 0 for p in poles)
     gains = report["controller_gain"]["sigma_max"]
@@ -215,18 +238,19 @@ def test_controllers_learn_the_limits_and_the_applied_angle(monkeypatch):
 
 
 def test_a_rate_saturating_lane_change_settles_with_anti_windup_only():
-    """The 3.5 m step asks heading_hinf for ~20 rad: without anti-windup the rate limit
-    leaves it in a limit cycle, with it the lane change settles."""
-    runs = {}
-    for windup in (True, False):
-        scenario = load_scenario(
-            str(LANE_STEP), [f"controllers.heading_hinf.anti_windup={str(windup).lower()}"])
-        result = run_one(scenario, RunSetup("single_track", hinf.HEADING, 0))
-        runs[windup] = result
-    frame = runs[True].timeseries
+    """The 3.5 m step with the steering rate limited to 5 °/s: heading_hinf's command runs
+    ahead of the actuator; without anti-windup the loop diverges, with it the lane change
+    settles."""
+    def scenario(windup: bool):
+        return load_scenario(str(LANE_STEP), [
+            f"controllers.heading_hinf.anti_windup={str(windup).lower()}",
+            "control.max_steer_rate_deg_s=5.0"])
+    result = run_one(scenario(True), RunSetup("single_track", hinf.HEADING, 0))
+    frame = result.timeseries
     assert np.max(np.abs(frame["steer_cmd_rad"] - frame["steer_rad"])) > 0.1  # it saturates
-    assert math.isfinite(runs[True].metrics["t_s_s"])
-    assert not math.isfinite(runs[False].metrics["t_s_s"])
+    assert math.isfinite(result.metrics["t_s_s"])
+    with pytest.raises(RunFailed, match="diverged"):
+        run_one(scenario(False), RunSetup("single_track", hinf.HEADING, 0))
 
 
 @pytest.mark.parametrize("name", ["cubic", hinf.HEADING, hinf.PROPOSED])

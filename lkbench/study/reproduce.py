@@ -164,9 +164,10 @@ def draw_figure(stored: list[tuple[str, str]], run: SweepRun, title: str, path: 
     return True
 
 
-DESIGN_METRICS = ("gamma_opt", "gamma", "closed_loop_hinf_norm", "controller_order",
+DESIGN_METRICS = ("backoff", "gamma_opt", "gamma", "closed_loop_hinf_norm",
+                  "paper_closed_loop_hinf_norm", "controller_order",
                   "steady_y_cg_per_curvature_m2", "steady_psi_e_per_curvature_m",
-                  "sampled_loop_spectral_radius")
+                  "vehicle_loop_slowest_mode_rad_s", "sampled_loop_spectral_radius")
 DESIGN_FLAGS = ("controller_stable", "closed_loop_stable", "sampled_loop_stable")
 """Written as 1/0, so that the golden check guards them like any metric."""
 DESIGN_SCENARIOS = ("lane_change", "circle_300")
