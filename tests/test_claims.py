@@ -12,6 +12,7 @@ from lkbench.study.claims import (
     CLAIM_NOTES,
     CLAIMS,
     FLOORS,
+    RULES,
     Outcome,
     Tables,
     evaluate_claims,
@@ -122,6 +123,56 @@ def test_measured_noise_level_trend_is_not_evaluable_not_a_trend(paper):
     cubic = next(p for p in result.parts if p.reason.startswith("cubic"))
     assert cubic.outcome is NE and "below the noise floor" in cubic.reason
     assert "3.31e-06" in cubic.reason and "1.46e-06" in cubic.reason
+
+
+def test_comparison_of_two_noise_cells_is_not_evaluable_not_a_tie(paper):
+    """Noise-free circle runs: |y_e mean| of 0.3 mm against 0.8 mm, both under the 1 mm
+    floor, once came out "tied" (not reproduced); the run has no offset to compare."""
+    tables = edited(paper, "table2", "y_e_mean_m", 3e-4, controller="proposed_hinf")
+    tables = edited(tables, "table2", "y_e_mean_m", -8e-4, controller="heading_hinf")
+    result = judged(tables)["circle_smallest_offset"]
+    assert result.outcome is NE
+    heading = next(p for p in result.parts if "heading_hinf" in p.reason)
+    assert heading.outcome is NE and "both below the noise floor 0.001 m" in heading.reason
+    assert "proposed_hinf 0.0003, heading_hinf 0.0008 m" in heading.reason
+    cubic = next(p for p in result.parts if "cubic" in p.reason)
+    assert cubic.outcome is R  # 0.3 mm against the cubic 0.5859 m is still a comparison
+
+
+def test_noise_cells_in_one_row_do_not_sink_the_other_rows(paper):
+    tables = edited(paper, "table4", "y_e_mean_m", 2e-4, noise="yaw", level="±1 deg",
+                    controller="proposed_hinf")
+    tables = edited(tables, "table4", "y_e_mean_m", 5e-4, noise="yaw", level="±1 deg",
+                    controller="heading_hinf")
+    result = judged(tables)["smallest_offset_everywhere"]
+    heading = next(p for p in result.parts if "vs heading_hinf" in p.reason)
+    assert heading.outcome is NR  # the paper's own +400 kg and -20 % rows still fail
+    assert "smaller in 14 of 17 rows, no value in 1" in heading.reason
+
+
+def test_one_cell_above_the_floor_makes_the_comparison(paper):
+    """0.9e-3 against 1.1e-3 deg: one cell is above the floor, so the pair is a tie."""
+    tables = edited(paper, "table1", "delta_max_deg", 9e-4, controller="proposed_hinf")
+    tables = edited(tables, "table1", "delta_max_deg", 1.1e-3, controller="heading_hinf")
+    result = judged(tables)["lane_change_steers_most"]
+    assert result.outcome is NR and "tied, proposed_hinf 0.0009 ≈ heading_hinf 0.0011" in (
+        result.reason)
+
+
+def test_near_zero_mean_is_judged_against_the_absolute_floor(paper):
+    """The rules' example: a 0.1 mm rise of a 3.4 mm |y_e mean| (3 %) is a tie, so an
+    otherwise falling offset still shrinks; a relative-only 2 % test would refute it."""
+    assert "a 0.1 mm move of a 3.4 mm y_e mean is a tie" in " ".join(RULES.split())
+    tables = series(paper, "table3", "perturbation", "mass", "proposed_hinf", "y_e_mean_m",
+                    [-0.0034, -0.0035, -0.0030, -0.0022, -0.0016, -0.0011])
+    result = judged(tables)["mass_robust_offsets_shrink"]
+    proposed = next(p for p in result.parts if p.reason.startswith("proposed_hinf"))
+    assert proposed.outcome is R, proposed.reason
+    tables = series(paper, "table3", "perturbation", "mass", "proposed_hinf", "y_e_mean_m",
+                    [-0.0034, -0.0046, -0.0030, -0.0022, -0.0016, -0.0011])
+    proposed = next(p for p in judged(tables)["mass_robust_offsets_shrink"].parts
+                    if p.reason.startswith("proposed_hinf"))
+    assert proposed.outcome is NR and "rises from nominal to +100 kg" in proposed.reason
 
 
 def test_change_within_the_floor_is_no_trend(paper):
@@ -238,7 +289,7 @@ def test_tie_is_not_a_win_even_for_the_first_listed(paper):
     t1 = paper["table1"].copy()
     first = t1["controller"] == "proposed_hinf"
     t1 = pd.concat([t1[first], t1[~first]])
-    t1.loc[:, "t_s_s"] = 0.0
+    t1.loc[:, "t_s_s"] = 2.5
     result = judged({**paper, "table1": t1})["lane_change_settles_fastest"]
     assert result.outcome is NR and "tied" in result.reason
 

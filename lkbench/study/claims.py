@@ -101,8 +101,13 @@ standard error of the difference for means over seeds (Table 4). Outcomes:
   levels by more than the floor; a shift of y_e mean under noise exceeds its tolerance.
 - **not evaluable**: nothing contradicts the claim, but a cell it needs has no value (a
   failed run, a run that never settled, a table without the metric), or every value of a
-  claimed trend lies below the absolute floor (the quantity is numerical noise there: the
-  run lacks what the claim is about, rather than showing it change the wrong way).
+  claimed trend, or both cells of a "smallest"/"largest" comparison, lie below the
+  absolute floor (the quantity is numerical noise there: the run lacks what the claim is
+  about, rather than showing it change the wrong way or tie).
+
+The relative part of a floor scales with the larger magnitude, so a change of a near-zero
+value (a mean offset of a few millimetres) is judged against the absolute floor: a 0.1 mm
+move of a 3.4 mm y_e mean is a tie, not a 3 % change.
 
 A cell without a value (NaN, None, ±inf) never wins or loses: it makes only the parts that
 need it not evaluable. A claim with several parts (controllers, rows) is not reproduced if
@@ -218,6 +223,13 @@ def _direction(metric: str, a: Cell, b: Cell) -> int:
     return 1 if difference > 0 else -1
 
 
+def _at_noise(metric: str, cells: Iterable[Cell]) -> bool:
+    """Every cell lies below the metric's absolute floor: the quantity is numerical noise
+    there (a δ STD of a noise-free steady turn, a sub-millimetre mean offset), so no
+    comparison of these cells says anything about the claim."""
+    return all(abs(cell.value) < FLOORS[metric].absolute for cell in cells)
+
+
 def combine(parts: Iterable[Part]) -> Outcome:
     """Not reproduced if any part is, else not evaluable if any part is, else reproduced."""
     outcomes = {part.outcome for part in parts}
@@ -235,13 +247,17 @@ def _pair(metric: str, who: str, mine: Cell, other: str, theirs: Cell, largest: 
         missing = ", ".join(f"{c} ({cell.why})" for c, cell in ((who, mine), (other, theirs))
                             if not cell.ok)
         return Part(Outcome.NOT_EVALUABLE, f"{_name(metric)}{at}: no value for {missing}")
-    unit = FLOORS[metric].unit
+    floor = FLOORS[metric]
+    if _at_noise(metric, (mine, theirs)):
+        return Part(Outcome.NOT_EVALUABLE, f"{_name(metric)}{at}: {who} {_num(mine.value)}, "
+                    f"{other} {_num(theirs.value)} {floor.unit}: both below the noise floor "
+                    f"{_num(floor.absolute)} {floor.unit}")
+    unit = floor.unit
     step = _direction(metric, theirs, mine) * (1 if largest else -1)
     if step == 0:
-        floor = FLOORS[metric].between(mine, theirs)
         return Part(Outcome.NOT_REPRODUCED, f"{_name(metric)}{at}: tied, {who} "
                     f"{_num(mine.value)} ≈ {other} {_num(theirs.value)} {unit} "
-                    f"(floor {_num(floor)})")
+                    f"(floor {_num(floor.between(mine, theirs))})")
     sign = ">" if (mine.value > theirs.value) else "<"
     outcome = Outcome.REPRODUCED if step > 0 else Outcome.NOT_REPRODUCED
     return Part(outcome, f"{_name(metric)}{at}: {who} {_num(mine.value)} {sign} {other} "
@@ -275,7 +291,7 @@ def trend(tables: Tables, name: str, group: str, value: str, controller: str, me
                     f"of {len(series)} levels ({why})")
     shown = " → ".join(_num(c.value) if c.ok else "—" for _, c in series)
     head = f"{controller} {_name(metric)} {shown} {floor.unit}"
-    if all(abs(cell.value) < floor.absolute for _, cell in known):
+    if _at_noise(metric, [cell for _, cell in known]):
         return Part(Outcome.NOT_EVALUABLE, f"{head}: all below the noise floor "
                     f"{_num(floor.absolute)} {floor.unit}")
     against = [(abs(b.value - a.value) - floor.between(a, b), la, a, lb, b)
