@@ -67,6 +67,7 @@ PLANT_PREFERENCE = ("multibody", "single_track")
 CONTROLLER_TITLES = {
     "cubic": "Cubic curve",
     "heading_hinf": "Heading angle",
+    "heading_paper_fit": "Heading, fit to paper (not H∞)",
     "proposed_hinf": "Proposed",
     "lqr": "LQR",
     "pure_pursuit": "Pure pursuit",
@@ -158,6 +159,7 @@ CONTROLLERS: Registry[ControllerFactory] = Registry(
     {
         "cubic": "lkbench.control.cubic:make_cubic",
         "heading_hinf": "lkbench.control.hinf:make_heading_hinf",
+        "heading_paper_fit": "lkbench.control.heading_fit:make_heading_paper_fit",
         "lqr": "lkbench.control.lqr:make_lqr",
         "proposed_hinf": "lkbench.control.hinf:make_proposed_hinf",
         "pure_pursuit": "lkbench.control.pure_pursuit:make_pure_pursuit",
