@@ -16,6 +16,7 @@ from lkbench.control.heading_fit import HeadingPaperFitController, HeadingPaperF
 from lkbench.errors import ConfigError
 from lkbench.interfaces import Measurement
 from lkbench.registry import CONTROLLERS, display_name
+from lkbench.study.claims import FINDINGS, HEADING_FIT
 
 pytestmark = pytest.mark.xdist_group("heading_paper_fit")
 
@@ -122,3 +123,9 @@ def test_doc_states_the_targets_and_defaults():
     assert f"{paper['table2']['y_e_mean_m'].iloc[0]:g} m" in text
     assert f"{std.iloc[0]:g}°" in text
     assert re.search(r"`heading_paper_fit` \|", text)
+
+
+def test_results_page_carries_the_finding():
+    """docs/results.md's "Other findings" is FINDINGS verbatim, the fit's among them."""
+    text = (DOC.parent / "results.md").read_text(encoding="utf-8")
+    assert HEADING_FIT in FINDINGS and f"- {HEADING_FIT}" in text

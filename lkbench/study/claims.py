@@ -16,6 +16,9 @@ from enum import Enum
 
 import pandas as pd
 
+from lkbench.control.heading_fit import NAME as HEADING_FIT_NAME
+from lkbench.control.heading_fit import HeadingPaperFitOptions
+
 PROPOSED, HEADING, CUBIC = "proposed_hinf", "heading_hinf", "cubic"
 CONTROLLERS = (CUBIC, HEADING, PROPOSED)
 
@@ -476,7 +479,20 @@ HEADING_INSIDE = (
     "+0.23 m cannot come from this measurement at this preview distance."
 )
 
-FINDINGS = (HEADING_INSIDE,)
+_FIT = HeadingPaperFitOptions()
+HEADING_FIT = (
+    f"A law without integral action behaves like the paper's heading column instead: "
+    f"`{HEADING_FIT_NAME}`, δ = k·β_e through a first-order lag, k = {_FIT.gain:g} rad/rad "
+    f"and ω = {_FIT.lag_rad_s:g} rad/s fitted to two of the paper's heading numbers (the "
+    "nominal circle |y_e mean| and the ±1° yaw-noise δ STD). On the single-track plant it "
+    "sits inside the curve by the paper's offset, added mass moves it outward through the "
+    "lane centre between +300 and +400 kg (the paper's |y_e mean| falls, then rises from "
+    "+400 to +500 kg), and its |y_e mean| grows with cornering stiffness, as the paper's "
+    "does. It is a labelled reference controller, not the paper's design: its rows and "
+    "the fit are in docs/controllers.md."
+)
+
+FINDINGS = (HEADING_INSIDE, HEADING_FIT)
 """Measured results beyond the claims that a reader of the tables should know."""
 
 CLAIM_NOTES: dict[str, str] = {
