@@ -112,7 +112,17 @@ class Plant(Protocol):
 
 @runtime_checkable
 class Controller(Protocol):
-    """A lateral controller: measurements in, road-wheel angle command out."""
+    """A lateral controller: measurements in, road-wheel angle command out.
+
+    Two attributes are optional (the loop reads them once, after building the controller;
+    a controller without them works as before):
+
+    - ``preview_distance`` [m]: the controller's own preview distance L; the sensors then
+      measure the look-ahead readings at it instead of at the scenario's
+      ``control.preview_distance_m``;
+    - ``tuning``: a mapping of parameter name (unit in the name) to number, the settings
+      the controller runs with, reported with the run (``lkbench leaderboard`` lists them).
+    """
 
     def reset(self) -> None:
         """Clear internal state before a run."""

@@ -20,7 +20,8 @@ class ControllerContext:
     """Inputs of a controller design.
 
     ``vehicle`` is the *nominal* vehicle (controllers never see the perturbation);
-    ``speed`` [m/s] the scenario speed; ``preview_distance`` L [m]; ``control_dt`` [s]
+    ``speed`` [m/s] the scenario speed; ``preview_distance`` L [m] the scenario's (a
+    controller with a preview of its own ignores it: ``Controller``); ``control_dt`` [s]
     the sample time of the controller; ``options`` the controller's own settings from
     the scenario's ``[controllers.<name>]`` table; ``source`` the file they came from
     (validate them with ``validate(Schema, options, source, "controllers.<name>")``);

@@ -21,6 +21,7 @@ from lkbench import registry
 from lkbench.errors import RunFailed
 from lkbench.interfaces import Measurement, Pose, VehicleState
 from lkbench.registry import ControllerContext, PlantContext
+from lkbench.scenario.config import MAX_PREVIEW_M
 from lkbench.user_code import guarded, where
 
 _STATE_FIELDS = tuple(f.name for f in fields(VehicleState) if f.name != "extra")
@@ -58,6 +59,29 @@ class GuardedController:
         if not math.isfinite(value):
             raise RunFailed(f"{where(self._update, measurement.time)} returned {value}")
         return value
+
+    def preview_distance(self) -> float | None:
+        """The controller's own preview distance [m] (its optional ``preview_distance``
+        attribute), or None when it has none (it then reads at the scenario's)."""
+        what = f"controller {self.name!r}: preview_distance"
+        with guarded(what, RunFailed):
+            value = getattr(self.inner, "preview_distance", None)
+        if value is None:
+            return None
+        if not _real(value) or not 0.0 <= value <= MAX_PREVIEW_M:
+            raise RunFailed(f"{what} is {_kind(value)}, not a distance in [0, "
+                            f"{MAX_PREVIEW_M:g}] m")
+        return float(value)
+
+    def tuning(self) -> dict[str, float]:
+        """The controller's optional ``tuning`` attribute: parameter name -> value."""
+        what = f"controller {self.name!r}: tuning"
+        with guarded(what, RunFailed):
+            items = dict(getattr(self.inner, "tuning", {}))
+        for key, value in items.items():
+            if not isinstance(key, str) or not _real(value):
+                raise RunFailed(f"{what}: {key!r} = {_kind(value)} is not a name and a number")
+        return {key: float(value) for key, value in items.items()}
 
 
 class GuardedPlant:

@@ -103,10 +103,30 @@ def simulate(
 
     ``observer``, if given, sees the plant at every row's time (e.g. to record its motion).
     """
+    return simulate_run(scenario, setup, progress, observer).timeseries
+
+
+class SimulatedRun(NamedTuple):
+    """The ``timeseries`` of a run and the ``tuning`` of its controller: its own
+    parameters (``Controller``) and ``preview_distance_m``, the distance [m] at which the
+    sensors read ahead."""
+
+    timeseries: pd.DataFrame
+    tuning: dict[str, float]
+
+
+def simulate_run(
+    scenario: Scenario,
+    setup: RunSetup,
+    progress: ProgressCallback | None = None,
+    observer: Observer | None = None,
+) -> SimulatedRun:
+    """:func:`simulate`, with the controller's tuning."""
     loop = ClosedLoop(scenario, setup.plant)
     controller = guard.build_controller(setup.controller,
                                         loop.controller_context(setup.controller))
-    now = loop.reset(np.random.default_rng(setup.seed))
+    preview = controller.preview_distance()
+    now = loop.reset(np.random.default_rng(setup.seed), preview)
     controller.reset()
     for k in range(loop.n_steps):
         command = controller.update(now.measurement, loop.dt)  # a finite float, or RunFailed
@@ -120,7 +140,8 @@ def simulate(
         now = loop.step(command)
         if progress is not None:
             progress(k + 1, loop.n_steps)
-    return loop.timeseries()
+    return SimulatedRun(loop.timeseries(),
+                        {"preview_distance_m": loop.preview_distance, **controller.tuning()})
 
 
 class Instant(NamedTuple):
@@ -156,6 +177,8 @@ class ClosedLoop:
         The steering limits every command goes through.
     applied : float
         Road-wheel angle [rad] the plant held over the last period (after the limits).
+    preview_distance : float
+        Distance [m] ahead of the CG at which the sensors read (set by :meth:`reset`).
     now : Instant
         The current instant.
     """
@@ -172,18 +195,22 @@ class ClosedLoop:
         limits = steering_limits(scenario)
         self.limiter = SteeringLimiter(limits.max_angle, limits.max_rate)
         self.applied = 0.0
+        self.preview_distance = spec.control.preview_distance_m
 
     def controller_context(self, controller: str) -> ControllerContext:
         """What ``controller`` is built from in this loop."""
         return controller_context(self.scenario, controller)
 
-    def reset(self, rng: np.random.Generator) -> Instant:
-        """Start a run whose sensor noise is drawn from ``rng``; return its first instant."""
+    def reset(self, rng: np.random.Generator, preview_distance: float | None = None) -> Instant:
+        """Start a run whose sensor noise is drawn from ``rng``, the sensors reading ahead at
+        ``preview_distance`` [m] (default: the scenario's); return its first instant."""
         spec = self.scenario.spec
         self._lane = self.scenario.lane_reference()
+        self.preview_distance = (spec.control.preview_distance_m if preview_distance is None
+                                 else preview_distance)
         self._sensors = Sensors(
             self._lane,
-            spec.control.preview_distance_m,
+            self.preview_distance,
             spec.noise.position_m,
             math.radians(spec.noise.yaw_deg),
             rng,

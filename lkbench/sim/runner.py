@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,7 +19,7 @@ from lkbench.registry import display_name
 from lkbench.replay.trajectory import TRAJECTORY_FILE, Trajectory, TrajectoryRecorder
 from lkbench.results import json_safe, versions, write_json, write_toml
 from lkbench.scenario.config import Scenario
-from lkbench.sim.loop import ProgressCallback, RunSetup, simulate
+from lkbench.sim.loop import ProgressCallback, RunSetup, simulate_run
 from lkbench.sim.metrics import compute_metrics, settings_for
 
 if TYPE_CHECKING:
@@ -45,6 +45,9 @@ class RunResult:
         Wall time of the simulation [s].
     trajectory : Trajectory or None
         The recorded MuJoCo ``qpos`` of a multi-body run (for ``lkbench render``).
+    tuning : dict of str to float
+        The controller's parameters (``SimulatedRun.tuning``: its preview distance and
+        its own settings).
     """
 
     scenario: Scenario
@@ -53,6 +56,7 @@ class RunResult:
     metrics: dict[str, float]
     wall_time: float
     trajectory: Trajectory | None = None
+    tuning: dict[str, float] = field(default_factory=dict)
 
     @property
     def config(self) -> dict[str, Any]:
@@ -80,10 +84,10 @@ def run_one(
     """Simulate one run and compute its metrics (nothing is written)."""
     start = time.perf_counter()
     recorder = TrajectoryRecorder()
-    frame = simulate(scenario, setup, progress, recorder)
+    frame, tuning = simulate_run(scenario, setup, progress, recorder)
     metrics = compute_metrics(frame, settings_for(scenario))
     return RunResult(scenario, setup, frame, metrics, time.perf_counter() - start,
-                     recorder.trajectory())
+                     recorder.trajectory(), tuning)
 
 
 def plant_folder(out_dir: Path, scenario: Scenario, plant: str) -> Path:
@@ -111,7 +115,7 @@ def write_run(result: RunResult, out_dir: Path) -> Path:
         write_json(folder / "run.json", {
             "scenario": result.scenario.name, "plant": result.setup.plant,
             "controller": result.setup.controller, "seed": result.setup.seed,
-            "wall_time_s": round(result.wall_time, 4), "versions": versions(),
+            "tuning": result.tuning, "wall_time_s": round(result.wall_time, 4), "versions": versions(),
         })  # fmt: skip
         result.plot().savefig(folder / "figure.png", dpi=110)
 

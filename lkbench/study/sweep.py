@@ -60,7 +60,7 @@ def execute_run(run: SweepRun) -> dict[str, Any]:
         setup = resolve_setup(scenario, run.controller, run.plant, run.seed)
         result = run_one(scenario, setup)
         record.update(plant=setup.plant, status="ok", error="",
-                      metrics=json_safe(result.metrics))
+                      metrics=json_safe(result.metrics), tuning=result.tuning)
     except Exception as exc:  # a failed run is a result of the sweep, not a crash of it
         record.update(plant=run.plant, status="failed", error=f"{type(exc).__name__}: {exc}",
                       metrics={})
