@@ -14,8 +14,10 @@ and delta = -K x + delta_ff. e1' and e2' are not measured. e1' is taken kinemati
 u sin(e2) (the sideslip part, a few cm/s in these manoeuvres, is neglected): a
 difference of e1 would turn the lane step of a lane change into a huge spike. e2' is the
 difference of the measured e2 through a first-order low-pass filter (time constant
-``rate_filter_s``). The curvature is taken at the preview point, which anticipates a
-curve by L/u seconds.
+``rate_filter_s``). The curvature is read at the controller's own preview distance
+u T_p (``preview_time_s``, default 0.2 s; ``lkbench.control.preview``), not at the
+scenario's L: the feed-forward then leads a curve by T_p, about the time the steering
+takes to build up the lateral acceleration, instead of by L/u (2.5 s at L = 54 m).
 """
 
 from __future__ import annotations
@@ -25,18 +27,21 @@ from pydantic import Field
 from scipy.linalg import expm, solve_discrete_are
 
 from lkbench.control.context import ControllerContext
+from lkbench.control.preview import preview_distance
 from lkbench.interfaces import Measurement
 from lkbench.validation import StrictModel, validate
 from lkbench.vehicle.params import VehicleParams
 
 
 class LqrOptions(StrictModel):
-    """Weights of the cost sum(x'Qx + R delta^2); Q = diag(q_offset, 0, q_heading, 0)."""
+    """Weights of the cost sum(x'Qx + R delta^2), Q = diag(q_offset, 0, q_heading, 0); the
+    time constant [s] of the e2' filter; the preview time T_p [s] of the feed-forward."""
 
     q_offset_1_m2: float = Field(default=1.0, ge=0)
     q_heading_1_rad2: float = Field(default=1.0, ge=0)
     r_steer_1_rad2: float = Field(default=200.0, gt=0)
     rate_filter_s: float = Field(default=0.05, gt=0)
+    preview_time_s: float = Field(default=0.2, ge=0, le=2.0)
 
 
 def error_dynamics(p: VehicleParams, u: float) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +83,7 @@ def feedforward(p: VehicleParams, u: float, k3: float, curvature: float) -> floa
 
 
 class LqrController:
-    """Implements ``Controller``."""
+    """Implements ``Controller``; reads ahead at ``preview_distance`` [m] = u T_p."""
 
     def __init__(self, params: VehicleParams, speed: float, dt: float,
                  options: LqrOptions) -> None:
@@ -87,6 +92,8 @@ class LqrController:
         self.gain = discrete_lqr_gain(A, B, Q, np.array([[options.r_steer_1_rad2]]), dt)[0]
         self.params, self.speed = params, speed
         self.tau = options.rate_filter_s
+        self.preview_distance = preview_distance(speed, options.preview_time_s)
+        self.tuning = options.model_dump()
         self.reset()
 
     def reset(self) -> None:
