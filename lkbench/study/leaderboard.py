@@ -3,7 +3,9 @@
 The runs go through the sweep machinery (process pool, records, resume): one sweep per
 scenario in ``scenarios/``, every registered controller, the scenario's own seed. A
 controller that diverges keeps its row, with the reason in the ``failure`` column; a run
-beyond the friction limit is flagged in the ``flag`` column.
+beyond the friction limit is flagged in the ``flag`` column. The ``parameters`` column
+lists the settings each controller ran with (its ``tuning``: the preview distance the
+sensors read at and the controller's own parameters; empty for a failed run).
 
 On several plants (``leaderboard_plants``) every (scenario, plant) ranks the controllers
 (``rank``: 1 is best) and each pair of plants gets Kendall's tau-b of its two rankings,
@@ -55,17 +57,24 @@ def leaderboard_sweeps(
     ]
 
 
+def parameters(tuning: dict[str, float]) -> str:
+    """A run's controller tuning as one cell: ``name=value`` pairs, ``; ``-separated."""
+    return "; ".join(f"{name}={value:.4g}" for name, value in tuning.items())
+
+
 def _rows(sweeps: list[Sweep], cache_dir: Path) -> pd.DataFrame:
     rows = []
     for sweep in sweeps:
-        table = aggregate_table(sweep, read_records(sweep_folder(sweep, cache_dir) / "runs.jsonl"))
-        for record in table.to_dict(orient="records"):
+        records = read_records(sweep_folder(sweep, cache_dir) / "runs.jsonl")
+        tuning = {record["controller"]: record.get("tuning", {}) for record in records.values()}
+        for record in aggregate_table(sweep, records).to_dict(orient="records"):
             rows.append({
                 "scenario": sweep.spec.scenario, "controller": record["controller"],
                 "plant": record["plant"],
                 **{m: record.get(m, math.nan) for m in KEY_METRICS},
                 "flag": friction_flag(record) if record["status"] == "ok" else "",
                 "failure": "" if record["status"] == "ok" else record["error"],
+                "parameters": parameters(tuning[record["controller"]]),
             })  # fmt: skip
     return pd.DataFrame(rows)
 
@@ -75,7 +84,8 @@ def leaderboard(
     progress: ProgressCallback | None = None,
 ) -> pd.DataFrame:
     """Rows (scenario, controller): the key metrics, the plant, a ``flag`` column (a run
-    beyond the friction limit: ``friction_flag``) and a failure column."""
+    beyond the friction limit: ``friction_flag``), a failure column and the controller's
+    ``parameters``."""
     sweeps = leaderboard_sweeps(controllers, plant)
     run_sweeps(sweeps, cache_dir, workers, progress)
     return _rows(sweeps, cache_dir)
