@@ -2,8 +2,9 @@
 
 import pandas as pd
 
+from lkbench.control.lqr import LqrOptions
 from lkbench.registry import CONTROLLERS
-from lkbench.scenario.config import scenario_names
+from lkbench.scenario.config import load_scenario, scenario_names
 
 
 def test_leaderboard_has_a_row_per_scenario_and_controller(cli, tmp_path):
@@ -23,3 +24,13 @@ def test_leaderboard_has_a_row_per_scenario_and_controller(cli, tmp_path):
     assert (ok["delta_max_deg"].astype(float) > 0).all()
     markdown = (tmp_path / "leaderboard.md").read_text()
     assert markdown.count("\n") == len(table) + 2
+    # the parameters each controller ran with: the paper's read at the scenario's L, the
+    # baselines at their own preview
+    lane_change = load_scenario("lane_change").spec
+    cells = table[table["scenario"] == "lane_change"].set_index("controller")["parameters"]
+    used = {name: set(cell.split("; ")) for name, cell in cells.items()}
+    assert used["cubic"] == {f"preview_distance_m={lane_change.control.preview_distance_m:g}"}
+    lqr_preview = lane_change.speed_m_s * LqrOptions().preview_time_s
+    assert {f"preview_distance_m={lqr_preview:.4g}", "r_steer_1_rad2=200"} <= used["lqr"]
+    assert "preview_distance_m=0" in used["stanley"]
+    assert "| parameters |" in markdown.splitlines()[0]
