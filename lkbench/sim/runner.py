@@ -115,7 +115,8 @@ def write_run(result: RunResult, out_dir: Path) -> Path:
         write_json(folder / "run.json", {
             "scenario": result.scenario.name, "plant": result.setup.plant,
             "controller": result.setup.controller, "seed": result.setup.seed,
-            "tuning": result.tuning, "wall_time_s": round(result.wall_time, 4), "versions": versions(),
+            "tuning": result.tuning, "wall_time_s": round(result.wall_time, 4),
+            "versions": versions(),
         })  # fmt: skip
         result.plot().savefig(folder / "figure.png", dpi=110)
 
