@@ -41,7 +41,7 @@ class LqrOptions(StrictModel):
     q_heading_1_rad2: float = Field(default=1.0, ge=0)
     r_steer_1_rad2: float = Field(default=200.0, gt=0)
     rate_filter_s: float = Field(default=0.05, gt=0)
-    preview_time_s: float = Field(default=0.2, ge=0, le=2.0)
+    preview_time_s: float = Field(default=0.2, ge=0, le=5.0)
 
 
 def error_dynamics(p: VehicleParams, u: float) -> tuple[np.ndarray, np.ndarray]:

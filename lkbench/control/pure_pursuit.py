@@ -25,7 +25,7 @@ from lkbench.validation import StrictModel, validate
 class PurePursuitOptions(StrictModel):
     """Look-ahead time T_p [s]: the look-ahead distance is u T_p."""
 
-    preview_time_s: float = Field(default=0.5, gt=0, le=2.0)
+    preview_time_s: float = Field(default=0.5, gt=0, le=5.0)
 
 
 def pure_pursuit_steering(target_heading: float, distance: float, wheelbase: float) -> float:
