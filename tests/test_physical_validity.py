@@ -40,6 +40,9 @@ from tests.test_bad_inputs import GOOD_VEHICLE, assert_clean_failure
 REPO = Path(__file__).resolve().parents[1]
 LANE_STEP = str(REPO / "tests" / "lane_step_20m.toml")
 """The lane change as a step of the reference with L = 20 m: lqr asks for 1.17 g there."""
+INHERITED_PREVIEW_S = 54.0 / 22.0
+"""The LQR preview time that reads at the lane change's L = 54 m at 22 m/s (its tuning
+before issue 22): it asks for more than mu*g there, which these tests need."""
 
 
 def vehicle_file(tmp_path: Path, **changes: float) -> Path:
@@ -134,9 +137,9 @@ def test_the_flag_reaches_the_cli_tables_and_leaderboard(cli, tmp_path):
         markdown_tracking(table, "T")
     from lkbench.study import leaderboard
 
-    board = leaderboard.leaderboard(["lqr"], "single_track", tmp_path / "lb", workers=1)
+    board = leaderboard.leaderboard(["stanley"], "single_track", tmp_path / "lb", workers=1)
     flagged = board[board["flag"] != ""]
-    assert set(flagged["scenario"]) == {"lane_change"}  # 1.03 g (iso3888_1: 0.68 g)
+    assert set(flagged["scenario"]) == {"iso3888_1"}  # 1.11 g (lane_change: 0.94 g)
     assert (flagged["friction_exceeded_fraction"] > 0).all()
     assert (board[board["flag"] == ""]["friction_exceeded_fraction"] == 0).all()
 
@@ -294,7 +297,8 @@ def test_an_overloaded_car_that_crushes_its_bump_stops_is_refused_at_the_start(c
 
 def test_60_m_s_ends_with_a_named_check_not_a_mujoco_warning(cli, tmp_path):
     result = cli("run", "lane_change", "-c", "lqr", "--plant", "multibody",
-                 "--set", "speed_m_s=60", "--out", str(tmp_path / "out"))
+                 "--set", "speed_m_s=60", "--set", "controllers.lqr.preview_time_s=0.9",
+                 "--out", str(tmp_path / "out"))  # L = 54 m
     assert result.code == 1
     assert result.err.startswith("error: multibody plant: ")
     assert "MuJoCo warning" not in result.err and len(result.err.strip().splitlines()) == 1
@@ -303,7 +307,8 @@ def test_60_m_s_ends_with_a_named_check_not_a_mujoco_warning(cli, tmp_path):
 def _unchecked(overrides: dict, **limits: float):
     """The run with the state checks out of the way (``limits`` loosened), and its result."""
     return lkbench.run("lane_change", controller="lqr", plant="multibody",
-                       overrides={**overrides, **limits})
+                       overrides={"controllers.lqr.preview_time_s": INHERITED_PREVIEW_S,
+                                  **overrides, **limits})
 
 
 def test_a_spin_ends_the_run_at_the_first_sample_beyond_the_limit():
