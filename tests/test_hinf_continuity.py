@@ -1,13 +1,12 @@
-"""The proposed H∞ design depends continuously on its inputs.
+"""The H∞ designs depend continuously on their inputs.
 
-Before the fix a relative change of 7e-9 in the front cornering stiffness C_f switched the
-reconstruction to another output scale (the γ-ladder's ranking had flipped with a
-solver status) and to another of the many controllers at that level: |K(jω)| moved by up
-to 170 % and the lane change's a_y max from 3.71 to 5.71 m/s² (docs/control.md). Here C_f,
-W_ye and the speed are perturbed by 7e-9 ... 1e-4 (relative); the controller's gain over
-a frequency grid and the lane change's metrics must move by at most a few times the
-perturbation plus the solvers' accuracy floor (measured: at most 2.3e-4 on |K| for
-1e-8 ... 1e-6 and 5.4e-4 for 1e-4, at most 2.3e-5 on the metrics).
+With the SDP reconstruction, a relative change of 7e-9 in the front cornering stiffness C_f
+switched the controller to another of the many at that level: |K(jω)| moved by up to 170 %
+and the lane change's a_y max from 3.71 to 5.71 m/s² (docs/control.md). The central
+controller of the Riccati route is a smooth function of the plant: here C_f, W_ye and the
+speed are perturbed by 7e-9 ... 1e-4 (relative); the controller's gain over a frequency
+grid and the lane change's metrics must move by at most a few times the perturbation plus
+the round-off floor (measured: at most 4e-8 on |K|).
 """
 
 from __future__ import annotations
@@ -27,10 +26,11 @@ from lkbench.study.design import controller_gains
 OMEGAS = tuple(np.logspace(-2, 2, 9))
 """Frequencies [rad/s] at which |K(jω)| is compared (largest singular value)."""
 METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2")
-GAIN_FLOOR = 1e-3
-"""Relative change of |K(jω)| that solver accuracy alone can cause (measured ≤ 2.3e-4)."""
-METRIC_FLOOR = 2e-4
-"""Relative change of a lane-change metric that the accuracy alone can cause (≤ 2.3e-5)."""
+GAIN_FLOOR = 1e-6
+"""Relative change of |K(jω)| that round-off alone can cause (γ_opt's bisection stops at a
+relative width of 1e-10; measured ≤ 4e-8 for 1e-9 and another BLAS kernel)."""
+METRIC_FLOOR = 1e-6
+"""Relative change of a lane-change metric that round-off alone can cause."""
 LIPSCHITZ = 10.0
 """Allowed amplification of the relative perturbation."""
 
@@ -105,7 +105,8 @@ def test_lane_change_metrics_are_continuous_in_the_front_cornering_stiffness(
 
 def test_controller_gain_is_continuous_across_a_power_of_two_balancing_step(monkeypatch):
     """LAPACK's balancing factor of the W_ye weight state jumps from 1 to 8 between
-    W_ye x 1.04 and x 1.045; the construction's coordinates must not (a_y max jumped 5 %)."""
+    W_ye x 1.04 and x 1.045; the SDP construction's coordinates did (a_y max jumped 5 %),
+    the designs' must not."""
     nominal_weight = weights.paper_offset_weight
     responses = []
     for factor in (1.04, 1.045):
