@@ -60,7 +60,7 @@ pytestmark = pytest.mark.xdist_group("double_lane_change")
 @pytest.fixture(scope="module", params=["single_track", "multibody"])
 def pass_at_80(request):
     scenario = load_scenario("iso3888_1")
-    return scenario, run_one(scenario, RunSetup(request.param, "heading_hinf", 0))
+    return scenario, run_one(scenario, RunSetup(request.param, "proposed_hinf", 0))
 
 
 def test_a_controller_passes_every_gate_at_80_km_h_on_both_plants(pass_at_80):

@@ -33,7 +33,8 @@ seeds = [0, 1]
 
 OPTION_TABLES = [
     ("controller typo", "\n[controllers.cubc]\ngain = 1.0\n",
-     'controllers.cubc: options of an unknown controller (known: cubic, heading_hinf, lqr, '
+     'controllers.cubc: options of an unknown controller (known: cubic, heading_hinf, '
+     'heading_paper_fit, lqr, '
      'proposed_hinf, pure_pursuit, stanley, or a plugin MODULE:ATTRIBUTE)'),
     ("plant typo", "\n[plants.multibdy]\ntimestep_s = 0.001\n",
      "plants.multibdy: options of an unknown plant (known: commonroad_mb, multibody, "

@@ -57,6 +57,8 @@ class SteadyCircularSpec(ProcedureSpec):
     turn: Literal["left", "right"] = "left"
     speeds_m_s: list[Positive] = Field(min_length=3)
     controller: str = "lqr"
+    controller_options: dict[str, Any] = Field(default_factory=dict)
+    """The driver's ``[controllers.<controller>]`` options (validated by the controller)."""
     preview_distance_m: Positive = 20.0
     duration_s: Positive = 10.0
     steady_window_s: Positive = 2.0
@@ -96,6 +98,7 @@ def circle_scenario(spec: SteadyCircularSpec, model: ModelSpec, speed: float,
             {"type": "arc", "length_m": arc, "radius_m": spec.radius_m, "turn": spec.turn},
         ]},
         "control": {"preview_distance_m": spec.preview_distance_m},
+        "controllers": {spec.controller: spec.controller_options},
         "plants": {model.plant: model.options},
     }, source, base_dir)  # fmt: skip
 
