@@ -331,8 +331,22 @@ def test_noise_shift_beyond_tolerance(paper):
     tables = edited(paper, "table4", "y_e_mean_m", 0.1027 - 0.02, noise="yaw",
                     level="±2 deg", controller="proposed_hinf")
     result = judged(tables)["noise_leaves_offset"]
-    assert result.outcome is NR and "proposed_hinf largest shift 0.02 m at yaw ±2 deg" in (
+    assert result.outcome is NR and "proposed_hinf shift 0.02 m at yaw ±2 deg beyond" in (
         result.reason)
+
+
+def test_noise_shift_within_twice_its_standard_error_is_robust(paper):
+    """A 2 cm shift of a mean over three seeds whose SD is 3 cm (SE 1.7 cm): within
+    0.01 m + 2 SE, so not a shift; with one seed it is."""
+    tables = edited(paper, "table4", "y_e_mean_m", 0.1027 - 0.02, noise="yaw",
+                    level="±2 deg", controller="proposed_hinf")
+    t4 = tables["table4"].assign(y_e_mean_m_sd=0.0, seeds=1)
+    row = (t4["noise"] == "yaw") & (t4["level"] == "±2 deg") & (
+        t4["controller"] == "proposed_hinf")
+    t4.loc[row, ["y_e_mean_m_sd", "seeds"]] = [0.03, 3]
+    result = judged({**tables, "table4": t4})["noise_leaves_offset"]
+    assert result.outcome is R, result.reason
+    assert "proposed_hinf shift 0.02" not in result.reason  # not its closest level
 
 
 # Shape and rendering ------------------------------------------------------------------------
