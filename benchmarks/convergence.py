@@ -2,6 +2,7 @@
 
     python benchmarks/convergence.py [--workers N] [--out DIR] [--only TABLE ...]
                                      [--markdown FILE] [--tolerances FILE] [--rerun]
+                                     [--round-off-only]
 
 Regenerates the tables of ``lkbench reproduce`` (Tables 1-4, the controller designs, the
 J-turn, the standard manoeuvres) once per setting, each through ``--set`` overrides in its
@@ -30,6 +31,9 @@ statistical resolution, two standard errors of the mean over the seeds; the seed
 itself (``*_sd``) is listed but not judged, and so is a metric reported rounded
 (``ROUNDED``), whose unrounded twin is judged. The table lists every metric that does not
 pass. Each setting's values are kept in its folder (``rows.json``): ``--rerun`` recomputes.
+
+``--round-off-only`` computes only ``default`` and the round-off settings (a third of the
+work) and writes the tolerances, not the error table.
 
 ``--tolerances FILE`` writes the golden tolerances that ``lkbench check`` reads
 (``lkbench.study.golden.derive_tolerances``) from the round-off settings' spread. The
@@ -243,16 +247,19 @@ def main() -> None:
     parser.add_argument("--markdown", type=Path, help="also write the table here")
     parser.add_argument("--tolerances", type=Path, help="write the golden tolerances here")
     parser.add_argument("--rerun", action="store_true", help="recompute every setting")
+    parser.add_argument("--round-off-only", action="store_true",
+                        help="only default and the round-off settings: the tolerances")
     args = parser.parse_args()
     only = tuple(args.only)
-    print(f"convergence study of {', '.join(only)}: settings {', '.join(SETTINGS)}", flush=True)
+    settings = ("default", *ROUND_OFF_SETTINGS) if args.round_off_only else tuple(SETTINGS)
+    print(f"convergence study of {', '.join(only)}: settings {', '.join(settings)}", flush=True)
     values = {setting: study(setting, args.out, args.workers, only, args.rerun)
-              for setting in SETTINGS}
-    lines = report(values)
-    text = "\n".join(lines)
-    print(text)
-    if args.markdown:
-        args.markdown.write_text(text + "\n", encoding="utf-8")
+              for setting in settings}
+    if not args.round_off_only:
+        text = "\n".join(report(values))
+        print(text)
+        if args.markdown:
+            args.markdown.write_text(text + "\n", encoding="utf-8")
     if args.tolerances:
         tolerances = derive_tolerances(values["default"],
                                        [values[s] for s in ROUND_OFF_SETTINGS])
