@@ -340,11 +340,10 @@ def reproduce_command(
     start = time.perf_counter()
     outcome = _reproduce_into(cache, out, workers, overrides, scheduler=scheduler)
     wall = time.perf_counter() - start
-    calibration_file = out / "tables" / "calibration.csv"
     write_results_doc(outcome.tables, report_file,
                       reproduce_header(outcome, wall, workers or os.cpu_count() or 1),
                       CLAIM_NOTES,
-                      read_calibration(calibration_file),
+                      read_calibration(out / "tables"),
                       FINDINGS)
     if update_golden:
         golden = out / "golden" / "metrics.json"
@@ -526,7 +525,8 @@ def design_command(
 def calibrate_command(
     plant: Annotated[str, typer.Option(help="plant the cubic-curve runs use")] = "single_track",
     out: Annotated[
-        Path, typer.Option(help="writes OUT/tables/calibration{,_candidates}.csv")
+        Path, typer.Option(
+            help="writes OUT/tables/calibration{,_candidates,_evidence,_readings}.csv")
     ] = Path("results"),
     grid_step: Annotated[
         float, typer.Option(min=0.5, help="coarse-grid step of L in m (shift length: twice it)")
@@ -534,16 +534,29 @@ def calibrate_command(
     refine_evals: Annotated[
         int, typer.Option(min=0, help="model runs of each local refinement (0: grid only)")
     ] = 60,
+    circle_grid_step: Annotated[
+        float, typer.Option(min=0.5, help="coarse-grid step of a circle L in m (22 runs each)")
+    ] = 10.0,
+    circle_refine_evals: Annotated[
+        int, typer.Option(min=0, help="L values of each circle refinement (0: grid only)")
+    ] = 16,
+    tolerance: Annotated[
+        float | None, typer.Option(min=0.0, help="relative model tolerance rho of the "
+                                              "evidence rule (default: TOLERANCE, docs/model.md)")
+    ] = None,
 ) -> None:
     """Fit the preview distance, the lane-change form and the metric readings the paper
-    leaves open to its cubic-curve rows (docs/model.md)."""
+    leaves open to every cubic-curve number of the paper, and report which hypothesis
+    (one L shared, per scenario, per table) the evidence supports (docs/model.md)."""
     from lkbench.study import calibrate as cal
 
     _check_names(plant, "cubic")
     space = cal.SearchSpace(preview_step_m=grid_step, shift_step_m=2.0 * grid_step,
-                            refine_evals=refine_evals)
+                            refine_evals=refine_evals, circle_step_m=circle_grid_step,
+                            circle_refine_evals=circle_refine_evals)
+    tolerance = cal.TOLERANCE if tolerance is None else tolerance
     start = time.perf_counter()
-    fit = cal.calibrate(plant, space)
+    fit = cal.calibrate(plant, space, tolerance=tolerance)
     wall = time.perf_counter() - start
     table = cal.calibration_table(fit)
     shown = Table(title=f"calibration on {plant} (objective: sum of squared relative residuals)")
@@ -554,6 +567,10 @@ def calibrate_command(
     stdout.print(shown)
     for problem in cal.scenario_differences(fit):
         stdout.print(f"differs: {problem}", markup=False, highlight=False, soft_wrap=True)
+    verdict = fit.verdict
+    stdout.print(f"verdict: {verdict.name if verdict else 'no hypothesis'} supported at "
+                 f"tolerance {tolerance:g}, significance {cal.SIGNIFICANCE:g}",
+                 markup=False, highlight=False)
     paths = cal.write_calibration(fit, out)
     stdout.print(f"wrote {', '.join(map(str, paths))} ({fit.runs} runs, "
                  f"{fit.failed_runs} diverged, {wall:.1f} s)")

@@ -10,6 +10,7 @@ import pandas as pd
 
 from lkbench.data import paper_dir
 from lkbench.outputs import write_text
+from lkbench.study.calibrate import CALIBRATION_FILES
 from lkbench.study.claims import FLOORS, RULES, ClaimResult, Outcome, Tables, evaluate_claims
 from lkbench.study.tables import (
     CONTROLLER_TITLES,
@@ -125,43 +126,97 @@ def claims_section(tables: Tables, notes: dict[str, str], paper: Tables | None) 
     return "\n".join(lines) + "\n"
 
 
-def read_calibration(path: Path) -> pd.DataFrame | None:
-    """``lkbench calibrate``'s table at ``path``, or None where there is none."""
-    return pd.read_csv(path) if path.is_file() else None
+CalibrationTables = dict[str, pd.DataFrame]
+"""``lkbench calibrate``'s tables by file stem (``calibration``, ``calibration_readings``, ...)."""
 
 
-def calibration_section(calibration: pd.DataFrame | None) -> str:
-    """The settings ``lkbench calibrate`` fitted and the cubic rows' residuals."""
+def read_calibration(folder: Path) -> CalibrationTables | None:
+    """``lkbench calibrate``'s tables in ``folder`` (OUT/tables), or None where there is no
+    calibration.csv."""
+    if not (folder / CALIBRATION_FILES[0]).is_file():
+        return None
+    return {Path(name).stem: pd.read_csv(folder / name) for name in CALIBRATION_FILES
+            if (folder / name).is_file()}
+
+
+def _hypotheses(calibration: pd.DataFrame) -> list[str]:
+    """Rows "| hypothesis | L | chi^2 | ... |" from calibration.csv's hypothesis rows."""
+    rows = calibration[calibration["item"].str.startswith("hypothesis.")]
+    values: dict[str, dict[str, str]] = {}
+    for item, value in zip(rows["item"], rows["value"], strict=True):
+        _, name, key = item.split(".", 2)
+        values.setdefault(name, {})[key] = str(value)
+    lines = ["| hypothesis | L [m] per group | χ² | numbers / lengths | p | supported | "
+             "critical ρ | worst number (z) |",
+             "| --- | --- | ---: | ---: | ---: | --- | ---: | --- |"]
+    for name, v in values.items():
+        lines.append(
+            f"| `{name}` | {v['preview_distance_m']} | {_num(v['chi_square'])} | "
+            f"{v['evaluable_numbers']} / {v['fitted_lengths']} | {_num(v['p_value'])} | "
+            f"{v['supported']} | {_num(v['critical_tolerance'])} | "
+            f"`{v['worst']}` ({float(v['worst_z']):+.2f}) |")
+    return lines
+
+
+def _readings(readings: pd.DataFrame) -> list[str]:
+    """The fitted readings of y_e max and t_s beside the ones the paper's words name."""
+    lines = ["| metric | paper's word → reading | fitted reading | paper | fit | fitted run "
+             "read by the word | best fit read by the words |",
+             "| --- | --- | --- | ---: | ---: | ---: | --- |"]
+    for r in readings.itertuples():
+        lines.append(
+            f"| `{r.metric}` | \"{r.paper_word}\" → `{r.word_reading}` | `{r.fitted_reading}`"
+            f"{'' if r.agrees else ' (contradicts the word)'} | {_num(r.paper)} | "
+            f"{_num(r.fitted)} | {_num(r.fitted_run_by_word)} | {_num(r.words_fit)} "
+            f"({r.words_fit_case}; Table 1 χ² {_num(r.words_fit_chi_square)} against "
+            f"{_num(r.fitted_chi_square)}) |")
+    return lines
+
+
+def calibration_section(calibration: CalibrationTables | None) -> str:
+    """The settings ``lkbench calibrate`` fitted, the cubic rows' residuals, the hypotheses
+    and their verdict, and the fitted readings beside the paper's words."""
     lines = ["## Calibration of what the paper leaves open\n",
              "The paper gives no preview distance, does not say how its lane change is posed "
              "and defines neither y_e max nor t_s. The cubic-curve law has no parameter but "
-             "L, so the paper's cubic rows calibrate them (`lkbench calibrate`, on the "
-             "single-track plant; method, family and the candidates that fit worse: "
-             "docs/model.md, \"Calibration\"). The H∞ rows are then predictions.\n"]
+             "L, so every cubic number of the paper (Table 1, the circle row, Table 3 as "
+             "ratios to nominal, Table 4) is evidence about them (`lkbench calibrate`, on the "
+             "single-track plant; method, rule and the candidates that fit worse: "
+             "docs/model.md, \"Calibration\"; every number: "
+             "`tables/calibration_evidence.csv`). The H∞ rows are then predictions.\n"]
     if calibration is None:
         lines.append("(no `tables/calibration.csv` beside the tables: run `lkbench "
                      "calibrate`)\n")
         return "\n".join(lines)
-    settings = calibration[calibration["kind"] == "setting"]
-    metrics = calibration[calibration["kind"].isin(["metric", "shared"])]
+    table = calibration["calibration"]
+    settings = table[table["kind"] == "setting"]
+    metrics = table[table["kind"] == "metric"]
     lines += ["| setting | value |", "| --- | --- |"]
     lines += [f"| `{row.item}` | {row.value} |" for row in settings.itertuples()]
     lines += ["", "| metric (cubic) | fit | paper | residual |", "| --- | ---: | ---: | ---: |"]
     for row in metrics.itertuples():
-        residual = float(row.residual)
-        shown = "—" if math.isnan(residual) else f"{residual:+.1%}"
-        lines.append(f"| `{row.item}` | {_num(row.value)} | {_num(row.paper)} | {shown} |")
-    lines.append("\nRows `shared.*`: the best single L for both tables, which fits worse "
-                 "than one L per scenario; the scenarios use one each.\n")
+        lines.append(f"| `{row.item}` | {_num(row.value)} | {_num(row.paper)} | "
+                     f"{float(row.residual):+.1%} |")
+    verdict = table.set_index("item")["value"]["verdict"]
+    lines += ["", "**Hypotheses on every cubic number** (z = (model − paper)/σ, σ from the "
+              "printed digits, the seed spread and ρ × the effect; supported: χ² passes at "
+              "the significance above; critical ρ: the smallest tolerance at which the "
+              "fitted values pass):", "", *_hypotheses(table), "",
+              f"Verdict: **{verdict}** (the supported hypothesis with fewest fitted lengths; "
+              "`scenarios` scores the scenarios' own settings and is not a candidate).\n"]
+    if "calibration_readings" in calibration:
+        lines += ["**Readings against the paper's words** (Sec. 4.2: \"settling time t_s, "
+                  "lateral overshoot\"):", "", *_readings(calibration["calibration_readings"]),
+                  ""]
     return "\n".join(lines)
 
 
 def write_results_doc(
     tables: dict[str, pd.DataFrame], path: Path, header: str, notes: dict[str, str],
-    calibration: pd.DataFrame | None = None, findings: tuple[str, ...] = (),
+    calibration: CalibrationTables | None = None, findings: tuple[str, ...] = (),
 ) -> None:
     """The comparison report; ``notes`` maps a claim's key to why it is not reproduced
-    (or not evaluable); ``calibration`` is ``lkbench calibrate``'s table; ``findings``
+    (or not evaluable); ``calibration`` are ``lkbench calibrate``'s tables; ``findings``
     are measured results beyond the claims, one paragraph each."""
     parts = [
         "# Results: lkbench against the paper\n",
