@@ -1,13 +1,20 @@
 """``lkbench calibrate``: the fit recovers settings the model itself generated, the circle
-matches an independent steady-state solution, and the command writes an honest table."""
+matches an independent steady-state solution, the yaw-noise δ STD an independent closed
+form, the evidence rule its own definition, the data are found in an installed layout, and
+the command writes an honest table."""
 
+import json
 import math
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 from scipy.optimize import brentq
+from scipy.stats import chi2
 
 from lkbench.scenario.config import SCENARIO_DIR
 from lkbench.scenario.road import RoadPoint
@@ -20,17 +27,25 @@ from lkbench.sim.metrics import (
 )
 from lkbench.study.calibrate import (
     CIRCLE_METRIC,
+    NUMERICAL_FLOOR_DEG,
+    SIGNIFICANCE,
     TRACKING_METRICS,
+    Evidence,
+    GroupFit,
+    HypothesisFit,
     LaneChangeCase,
+    PaperNumber,
+    Score,
     SearchSpace,
     evaluator_for,
-    fit_circle,
+    fit_group,
     fit_lane_change,
     lane_change_base,
     lane_change_data,
-    paper_targets,
+    paper_numbers,
+    target_numbers,
 )
-from lkbench.validation import read_toml
+from lkbench.validation import read_toml, tomllib
 from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, load_vehicle_params
 
 REPO = Path(__file__).resolve().parents[1]
@@ -116,17 +131,18 @@ def test_recovers_preview_and_shift_length_of_a_synthetic_lane_shift(evaluator):
     target = evaluator.lane_change(truth)[readings]
     space = SearchSpace(preview_m=(42.0, 46.0), shift_m=(34.0, 38.0), preview_step_m=2.0,
                         shift_step_m=2.0, refine_evals=40)
-    fit = fit_lane_change(evaluator, target, space, "shift", readings)
+    fit = fit_lane_change(evaluator, Evidence(target_numbers(target)), space, "shift", readings)
     assert fit.case.preview_m == pytest.approx(44.3, abs=0.11)  # one lattice step
     assert fit.case.shift_m == pytest.approx(35.6, abs=0.11)
-    assert fit.objective < 1e-4
+    assert fit.objective < 5e-3  # chi^2 at 15 % tolerance: relative residuals of ~0.2 %
 
 
 def test_recovers_preview_and_readings_of_a_synthetic_step(evaluator):
     truth, readings = LaneChangeCase("step", 32.0), ("overshoot", "settle")
     target = evaluator.lane_change(truth)[readings]
     space = SearchSpace(preview_m=(20.0, 60.0), preview_step_m=10.0, refine_evals=20)
-    fits = {pair: fit_lane_change(evaluator, target, space, "step", pair)
+    fits = {pair: fit_lane_change(evaluator, Evidence(target_numbers(target)), space, "step",
+                                  pair)
             for pair in (readings, ("tracking_error", "reach"))}
     best = min(fits.values(), key=lambda f: f.objective)
     assert best.readings == readings
@@ -176,12 +192,13 @@ def test_circle_offset_matches_the_steady_state_and_the_fit_inverts_it(evaluator
         assert simulated == pytest.approx(_steady_offset_exact(preview), rel=1e-3)
     # the first-order closed form is close at short preview, its error grows like (L/R)^2
     assert evaluator.circle(20.0) == pytest.approx(_steady_offset_small_angle(20.0), rel=0.01)
-    paper = paper_targets()
-    space = SearchSpace(preview_m=(35.0, 40.0), preview_step_m=5.0, refine_evals=15)
-    fit = fit_circle(evaluator, paper, space)
+    paper = {n.metric: n.paper for n in paper_numbers() if n.table == "circle"}
+    space = SearchSpace(preview_m=(35.0, 40.0), circle_step_m=5.0, circle_refine_evals=15)
+    fit = fit_group(evaluator, Evidence(paper_numbers()), space, ("circle",))
     exact = brentq(lambda length: _steady_offset_exact(length) - paper[CIRCLE_METRIC], 15, 80)
     assert fit.preview_m == pytest.approx(exact, abs=0.1)
-    assert abs(fit.y_e_mean_m / paper[CIRCLE_METRIC] - 1.0) < 0.005
+    (y_e,) = [s for s in fit.scores if s.number.evaluable]
+    assert abs(y_e.residual) < 0.005
 
 
 def test_scenarios_use_the_committed_fit():
@@ -201,13 +218,13 @@ def test_scenarios_use_the_committed_fit():
 
 def test_cli_writes_a_table_that_reproduces_its_own_numbers(cli, tmp_path, evaluator):
     result = cli("calibrate", "--out", str(tmp_path), "--grid-step", "20", "--refine-evals",
-                 "0")
+                 "0", "--circle-grid-step", "40", "--circle-refine-evals", "0")
     assert result.code == 0, result.err
     table = pd.read_csv(tmp_path / "tables" / "calibration.csv").set_index("item")
     candidates = pd.read_csv(tmp_path / "tables" / "calibration_candidates.csv")
     assert len(candidates) == 8
     assert table.loc["plant", "value"] == "single_track"
-    paper = paper_targets()
+    paper = {n.metric: n.paper for n in paper_numbers() if n.table == "table1"}
     metrics = {m: float(table.loc[f"table1.{m}", "value"]) for m in TRACKING_METRICS}
     for name, model in metrics.items():
         assert table.loc[f"table1.{name}", "residual"] == pytest.approx(
@@ -224,3 +241,123 @@ def test_cli_writes_a_table_that_reproduces_its_own_numbers(cli, tmp_path, evalu
     fresh = evaluator.lane_change(case)[readings]
     for name, model in metrics.items():
         assert fresh[name] == pytest.approx(model, rel=1e-5)
+    # every number and hypothesis row follows the rule's definitions (docs/model.md)
+    evidence = pd.read_csv(tmp_path / "tables" / "calibration_evidence.csv")
+    tolerance = float(table.loc["rule.tolerance", "value"])
+    effect = np.where(evidence["ratio"], (evidence["paper"] - 1).abs(), evidence["paper"].abs())
+    sigma = np.sqrt(evidence["half_unit"]**2 + evidence["seed_sd"]**2 + (tolerance * effect)**2)
+    np.testing.assert_allclose(evidence["sigma"], sigma, rtol=1e-5)
+    np.testing.assert_allclose(evidence["z"], (evidence["model"] - evidence["paper"]) / sigma,
+                               rtol=1e-4, atol=1e-5)
+    for name, rows in evidence.groupby("hypothesis"):
+        used = rows[rows["evaluable"]]
+        assert float(table.loc[f"hypothesis.{name}.chi_square", "value"]) == pytest.approx(
+            (used["z"]**2).sum(), rel=1e-4)
+        dof = int(table.loc[f"hypothesis.{name}.dof", "value"])
+        assert float(table.loc[f"hypothesis.{name}.p_value", "value"]) == pytest.approx(
+            chi2.sf((used["z"]**2).sum(), dof), rel=1e-3, abs=1e-12)
+    assert len(evidence[evidence["hypothesis"] == "shared"]) == len(paper_numbers())
+
+
+def test_paper_numbers_are_every_cubic_number_of_the_tables():
+    numbers = {n.key: n for n in paper_numbers()}
+    tables = {name: pd.read_csv(REPO / "results" / "paper" / f"{name}.csv")
+              for name in ("table1", "table3", "table4")}
+    cubic = {name: t[t["controller"] == "cubic"] for name, t in tables.items()}
+    non_nominal = sum(int((t["level"] != "nominal").sum()) for n, t in cubic.items()
+                      if n != "table1")
+    assert len(numbers) == 5 + 2 + 2 * non_nominal == 33
+    assert numbers["table1.t_s_s"].paper == 2.60 and numbers["table1.t_s_s"].half_unit == 0.005
+    stiff = numbers["table3.cornering_stiffness_-20_%.y_e_mean_m"]
+    assert stiff.ratio and stiff.paper == pytest.approx(0.7664 / 0.5859, rel=1e-12)
+    assert stiff.half_unit == pytest.approx(  # 0.7664 +- 5e-5 over 0.5859 +- 5e-5
+        stiff.paper * math.hypot(5e-5 / 0.7664, 5e-5 / 0.5859), rel=1e-9)
+    yaw = numbers["table4.yaw_±1_deg.delta_std_deg"]
+    assert (yaw.ratio, yaw.paper, yaw.half_unit, yaw.evaluable) == (False, 0.1199, 5e-5, True)
+    assert not numbers["table3.mass_+500_kg.delta_std_deg"].evaluable
+    assert not numbers["circle.nominal.delta_std_deg"].evaluable
+    assert sum(n.evaluable for n in numbers.values()) == 33 - 1 - 9
+
+
+def _score(paper: float, model: float, ratio: bool = False) -> Score:
+    number = PaperNumber("table1", "m", "", ratio, paper, 0.0)
+    return Score(number, model, 0.0, 0.0).rescored(0.15)
+
+
+def test_the_rule_scores_and_its_critical_tolerance_has_the_closed_form():
+    assert _score(2.0, 2.3).z == pytest.approx(0.3 / (0.15 * 2.0))
+    assert _score(1.3, 1.4, ratio=True).z == pytest.approx(0.1 / (0.15 * 0.3))  # the effect
+    scores = [_score(1.0, 1.3), _score(2.0, 1.5), _score(4.0, 4.2), _score(1.0, 1.0)]
+    fit = HypothesisFit("h", [GroupFit(("table1",), 40.0, None, None, scores)])
+    assert (fit.lengths, fit.evaluable, fit.dof) == (1, 4, 3)
+    # with sigma = rho * effect, chi^2 scales as 1/rho^2: rho* = rho sqrt(chi^2 / chi2_crit)
+    critical = 0.15 * math.sqrt(fit.chi_square / chi2.ppf(1 - SIGNIFICANCE, 3))
+    assert fit.critical_tolerance() == pytest.approx(critical, abs=2e-4)
+    assert fit.supported == (critical <= 0.15)
+    assert fit.worst.model == 1.3  # z = 0.3 / 0.15 = 2, against 0.5 / 0.3 = 1.67
+
+
+def test_yaw_noise_delta_std_matches_the_closed_form_and_the_fit_inverts_it(evaluator):
+    """Yaw noise e (uniform +-a) moves the measured preview point sideways by L e, so
+    Eq. (18) steers 2l(3 L e - L e)/L^2 = 4 l e / L: delta STD = 4 l (a / sqrt 3) / L
+    (below the steering rate limit, the vehicle too slow to answer 100 Hz noise)."""
+    wheelbase = load_vehicle_params(DEFAULT_VEHICLE_FILE).wheelbase
+    closed = 4.0 * wheelbase * (1.0 / math.sqrt(3.0)) / 54.0
+    runs = evaluator.circle_cell(54.0, "yaw ±1 deg")
+    assert np.mean([m["delta_std_deg"] for m in runs]) == pytest.approx(closed, rel=0.02)
+    assert evaluator.circle_cell(54.0, "nominal")[0]["delta_std_deg"] < NUMERICAL_FLOOR_DEG
+    # the fit of L to the yaw +-1 deg row alone: the closed form, with the paper's
+    # noise-free 0.0150 deg in quadrature, needs L = 4 l a / (sqrt 3 sqrt(0.1199^2 - 0.015^2))
+    numbers = [n for n in paper_numbers()
+               if n.key in ("table4.yaw_±1_deg.delta_std_deg", "circle.nominal.delta_std_deg")]
+    space = SearchSpace(preview_m=(48.0, 60.0), circle_step_m=4.0, circle_refine_evals=8)
+    fit = fit_group(evaluator, Evidence(numbers), space, ("circle", "table4"))
+    expected = 4.0 * wheelbase / math.sqrt(3.0) / math.sqrt(0.1199**2 - 0.015**2)
+    assert fit.preview_m == pytest.approx(expected, abs=1.0)
+
+
+def test_the_data_are_found_in_an_installed_layout(tmp_path):
+    """A wheel's layout (the data folders inside lkbench/data/, no checkout around it),
+    imported from another directory: the calibration finds the paper's tables, the
+    sweeps and scenarios there (issue 23: it looked for <checkout>/results/paper)."""
+    setuptools = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+    site = tmp_path / "site"
+    shutil.copytree(REPO / "lkbench", site / "lkbench",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    for package, folder in setuptools["package-dir"].items():
+        shutil.copytree(REPO / folder, site / package.replace(".", "/"),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    code = (f"import sys, json; sys.path.insert(0, {str(site)!r}); import lkbench; "
+            "from lkbench.study import calibrate as c; "
+            "cells = c.circle_cells(); print(json.dumps({'package': lkbench.__file__, "
+            "'numbers': len(c.paper_numbers()), 'cells': len(cells), "
+            "'sources': sorted({v.source for v in cells.values()}), "
+            "'lane_change': c.lane_change_base()['name']}))")
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    done = subprocess.run([sys.executable, "-c", code], cwd=work, capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    found = json.loads(done.stdout)
+    assert found["package"].startswith(str(site))
+    assert (found["numbers"], found["cells"], found["lane_change"]) == (33, 14, "lane_change")
+    assert all(source.startswith(str(site)) for source in found["sources"])
+
+
+def test_committed_readings_read_the_fitted_run_by_the_paper_words(evaluator):
+    tables = REPO / "results" / "tables"
+    value = pd.read_csv(tables / "calibration.csv").set_index("item")["value"]
+    readings = pd.read_csv(tables / "calibration_readings.csv").set_index("metric")
+    shift = value["lane_change.shift_length_m"]
+    case = LaneChangeCase(value["lane_change.form"],
+                          float(value["lane_change.preview_distance_m"]),
+                          None if pd.isna(shift) else float(shift))
+    fitted = (value["lane_change.metrics.y_e_max"], value["lane_change.metrics.t_s"])
+    runs = evaluator.lane_change(case)
+    by_words = {"y_e_max_m": ("overshoot", fitted[1]), "t_s_s": (fitted[0], "settle")}
+    for metric, pair in by_words.items():
+        row = readings.loc[metric]
+        assert row["fitted"] == pytest.approx(runs[fitted][metric], rel=1e-5)
+        assert row["fitted_run_by_word"] == pytest.approx(runs[pair][metric], rel=1e-5)
+        assert bool(row["agrees"]) == (fitted[0 if metric == "y_e_max_m" else 1]
+                                       == row["word_reading"])
