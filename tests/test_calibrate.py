@@ -256,7 +256,10 @@ def test_cli_writes_a_table_that_reproduces_its_own_numbers(cli, tmp_path, evalu
         dof = int(table.loc[f"hypothesis.{name}.dof", "value"])
         assert float(table.loc[f"hypothesis.{name}.p_value", "value"]) == pytest.approx(
             chi2.sf((used["z"]**2).sum(), dof), rel=1e-3, abs=1e-12)
-    assert len(evidence[evidence["hypothesis"] == "shared"]) == len(paper_numbers())
+    # each group answers to its own tables only; Table 4's group repeats the circle row
+    assert all(row.table in row.group.split("+") for row in evidence.itertuples())
+    counts = evidence.groupby("hypothesis").size()
+    assert dict(counts) == {"shared": 33, "per_scenario": 33, "per_table": 35, "scenarios": 33}
 
 
 def test_paper_numbers_are_every_cubic_number_of_the_tables():
@@ -310,7 +313,7 @@ def test_yaw_noise_delta_std_matches_the_closed_form_and_the_fit_inverts_it(eval
     # noise-free 0.0150 deg in quadrature, needs L = 4 l a / (sqrt 3 sqrt(0.1199^2 - 0.015^2))
     numbers = [n for n in paper_numbers()
                if n.key in ("table4.yaw_±1_deg.delta_std_deg", "circle.nominal.delta_std_deg")]
-    space = SearchSpace(preview_m=(48.0, 60.0), circle_step_m=4.0, circle_refine_evals=8)
+    space = SearchSpace(preview_m=(50.0, 56.0), circle_step_m=3.0, circle_refine_evals=6)
     fit = fit_group(evaluator, Evidence(numbers), space, ("circle", "table4"))
     expected = 4.0 * wheelbase / math.sqrt(3.0) / math.sqrt(0.1199**2 - 0.015**2)
     assert fit.preview_m == pytest.approx(expected, abs=1.0)

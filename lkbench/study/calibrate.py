@@ -614,22 +614,23 @@ def fit_group(evaluator: Evaluator, evidence: Evidence, space: SearchSpace,
     """One L for ``tables``. Table 1 alone: ``best``'s fit. Table 1 with circle tables:
     ``best``'s form and readings, L minimising the circle chi^2 plus the Table 1 chi^2 of
     the best shift length at that L (a grid of the shift length, then a pattern search)."""
-    if "table1" in tables and best is None:
+    lane_best = best if "table1" in tables else None
+    if "table1" in tables and lane_best is None:
         raise LkbenchError("calibrate: a group with Table 1 needs its lane-change fit")
-    if tables == ("table1",) and best is not None:
-        return lane_change_group(best)
+    if tables == ("table1",) and lane_best is not None:
+        return lane_change_group(lane_best)
     circle_tables = tuple(t for t in tables if t != "table1")
 
     @functools.cache
     def lane_change(preview_m: float) -> LaneChangeCase | None:
-        if best is None:
+        if lane_best is None:
             return None
-        if best.case.form == "step":
+        if lane_best.case.form == "step":
             return LaneChangeCase("step", preview_m)
 
         def at(shift: np.ndarray) -> float:
             case = LaneChangeCase("shift", preview_m, float(shift[0]))
-            lane = evaluator.lane_change(case)[best.readings]
+            lane = evaluator.lane_change(case)[lane_best.readings]
             return chi_square(evidence.scores(evaluator, ("table1",), preview_m, lane))
 
         shift = minimise(at, [axis(space.shift_m, space.shift_step_m)], [space.shift_m],
@@ -639,9 +640,9 @@ def fit_group(evaluator: Evaluator, evidence: Evidence, space: SearchSpace,
     def group_scores(preview_m: float) -> list[Score]:
         case = lane_change(preview_m)
         scores = evidence.scores(evaluator, circle_tables, preview_m, {})
-        if case is None or best is None:
+        if case is None or lane_best is None:
             return scores
-        lane = evaluator.lane_change(case)[best.readings]
+        lane = evaluator.lane_change(case)[lane_best.readings]
         return evidence.scores(evaluator, ("table1",), preview_m, lane) + scores
 
     x = minimise(lambda p: chi_square(group_scores(_rounded(float(p[0])))),
@@ -649,7 +650,7 @@ def fit_group(evaluator: Evaluator, evidence: Evidence, space: SearchSpace,
                  space.circle_refine_evals)
     preview = _rounded(float(x[0]))
     case = lane_change(preview)
-    return GroupFit(tables, preview, case, best.readings if best else None,
+    return GroupFit(tables, preview, case, lane_best.readings if lane_best else None,
                     group_scores(preview))
 
 
