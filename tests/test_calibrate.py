@@ -44,6 +44,7 @@ from lkbench.study.calibrate import (
     lane_change_data,
     paper_numbers,
     target_numbers,
+    verdict,
 )
 from lkbench.validation import read_toml, tomllib
 from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, load_vehicle_params
@@ -364,3 +365,21 @@ def test_committed_readings_read_the_fitted_run_by_the_paper_words(evaluator):
         assert row["fitted_run_by_word"] == pytest.approx(runs[pair][metric], rel=1e-5)
         assert bool(row["agrees"]) == (fitted[0 if metric == "y_e_max_m" else 1]
                                        == row["word_reading"])
+
+
+def test_the_verdict_takes_more_lengths_only_for_a_significant_gain():
+    def fit(name: str, lengths: int, chi_square: float) -> HypothesisFit:
+        """A fit of ``lengths`` L values (no shift) on 20 numbers of z^2 summing to
+        ``chi_square``."""
+        number = PaperNumber("circle", "y_e_mean_m", "nominal", False, 1.0, 0.0)
+        z = math.sqrt(chi_square / 20.0)
+        scores = [Score(number, 1.0 + 0.15 * z, 0.0, 0.15)] * 20
+        groups = [GroupFit(("circle",), 40.0, None, None, scores if i == 0 else [])
+                  for i in range(lengths)]
+        return HypothesisFit(name, groups)
+
+    gain = chi2.ppf(1 - SIGNIFICANCE, 1)  # 3.84 for one more length
+    assert verdict([fit("one", 1, 20.0), fit("two", 2, 20.0 - gain + 0.1)]).name == "one"
+    assert verdict([fit("one", 1, 20.0), fit("two", 2, 20.0 - gain - 0.1)]).name == "two"
+    assert verdict([fit("one", 1, 60.0), fit("two", 2, 25.0)]).name == "two"  # one rejected
+    assert verdict([fit("one", 1, 60.0)]) is None

@@ -21,7 +21,8 @@ of y_e max and t_s (docs/metrics.md), on Table 1, for each discrete choice; the 
 on its y_e mean (the scenario's setting); and the hypotheses of ``HYPOTHESES`` (one L
 shared by all numbers, one per scenario, one per table), each on every number. A
 hypothesis is supported when its chi^2 passes at ``SIGNIFICANCE`` with n - k degrees of
-freedom (k: its fitted lengths); the verdict is the supported one with fewest lengths.
+freedom (k: its fitted lengths); the verdict (``verdict``) is the supported one with
+fewest lengths unless more lengths lower chi^2 significantly (a likelihood-ratio test).
 
 Search: a coarse grid over L [m] (and the shift length [m]), then a coarse-to-fine
 pattern search from the best grid point. Fitted lengths are rounded to ``RESOLUTION_M``
@@ -683,15 +684,29 @@ class Calibration:
 
     @property
     def verdict(self) -> HypothesisFit | None:
-        """The supported hypothesis with fewest fitted lengths; None if none is supported."""
-        supported = [h for h in self.hypotheses if h.supported]
-        return min(supported, key=lambda h: h.lengths) if supported else None
+        return verdict(self.hypotheses)
 
     @property
     def words_candidate(self) -> Candidate | None:
         """The best candidate whose readings are the paper's words (None if not searched)."""
         matching = [c for c in self.candidates if c.readings == WORD_READINGS]
         return min(matching, key=lambda c: c.objective) if matching else None
+
+
+def verdict(hypotheses: list[HypothesisFit]) -> HypothesisFit | None:
+    """The hypothesis the evidence supports; None if none is. From the supported one with
+    fewest fitted lengths, a supported one with more is taken when its extra lengths lower
+    chi^2 by more than chance would (the chi^2 quantile ``1 - SIGNIFICANCE`` with as many
+    degrees of freedom as extra lengths: a likelihood-ratio test)."""
+    chosen: HypothesisFit | None = None
+    for fit in sorted(hypotheses, key=lambda h: h.lengths):
+        if not fit.supported:
+            continue
+        extra = fit.lengths - chosen.lengths if chosen else 0
+        if chosen is None or (extra > 0 and chosen.chi_square - fit.chi_square
+                              > chi2.ppf(1.0 - SIGNIFICANCE, extra)):
+            chosen = fit
+    return chosen
 
 
 def word_reading(readings: Readings, metric: str) -> Readings:

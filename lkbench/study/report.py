@@ -202,8 +202,10 @@ def calibration_section(calibration: CalibrationTables | None) -> str:
               "printed digits, the seed spread and ρ × the effect; supported: χ² passes at "
               "the significance above; critical ρ: the smallest tolerance at which the "
               "fitted values pass):", "", *_hypotheses(table), "",
-              f"Verdict: **{verdict}** (the supported hypothesis with fewest fitted lengths; "
-              "`scenarios` scores the scenarios' own settings and is not a candidate).\n"]
+              f"Verdict: **{verdict}** (the supported hypothesis with fewest fitted lengths, "
+              "unless more lengths lower χ² by more than the χ² quantile of their number: a "
+              "likelihood-ratio test; `scenarios` scores the scenarios' own settings and is "
+              "not a candidate).\n"]
     if "calibration_readings" in calibration:
         lines += ["**Readings against the paper's words** (Sec. 4.2: \"settling time t_s, "
                   "lateral overshoot\"):", "", *_readings(calibration["calibration_readings"]),
