@@ -29,6 +29,7 @@ from lkbench.study.calibrate import (
     CIRCLE_METRIC,
     NUMERICAL_FLOOR_DEG,
     SIGNIFICANCE,
+    TOLERANCE,
     TRACKING_METRICS,
     Evidence,
     GroupFit,
@@ -45,6 +46,12 @@ from lkbench.study.calibrate import (
     paper_numbers,
     target_numbers,
     verdict,
+)
+from lkbench.study.report import (
+    calibration_section,
+    hypotheses_lines,
+    read_calibration,
+    readings_lines,
 )
 from lkbench.validation import read_toml, tomllib
 from lkbench.vehicle.params import DEFAULT_VEHICLE_FILE, load_vehicle_params
@@ -383,3 +390,30 @@ def test_the_verdict_takes_more_lengths_only_for_a_significant_gain():
     assert verdict([fit("one", 1, 20.0), fit("two", 2, 20.0 - gain - 0.1)]).name == "two"
     assert verdict([fit("one", 1, 60.0), fit("two", 2, 25.0)]).name == "two"  # one rejected
     assert verdict([fit("one", 1, 60.0)]) is None
+
+
+def test_docs_show_the_committed_calibration():
+    tables = read_calibration(REPO / "results" / "tables")
+    model = (REPO / "docs" / "model.md").read_text(encoding="utf-8")
+    results = (REPO / "docs" / "results.md").read_text(encoding="utf-8")
+    assert calibration_section(tables) in results
+    for line in [*hypotheses_lines(tables["calibration"]),
+                 *readings_lines(tables["calibration_readings"])]:
+        assert line in model
+    value = tables["calibration"].set_index("item")["value"]
+    assert f"The default fit takes {value['runs']} runs" in model
+    assert f"**Verdict: `{value['verdict']}`**" in model
+
+
+def test_the_tolerance_covers_the_spread_of_lkbench_s_two_plants():
+    """rho bounds how far lkbench's multibody plant (the project's Tables 1-2) and its
+    single-track plant (the calibration) differ at the scenarios' settings."""
+    tables = REPO / "results" / "tables"
+    value = pd.read_csv(tables / "calibration.csv").set_index("item")["value"]
+    multibody = {**pd.read_csv(tables / "table1.csv").set_index("controller").loc["cubic"],
+                 CIRCLE_METRIC: pd.read_csv(tables / "table2.csv").set_index(
+                     "controller").loc["cubic", CIRCLE_METRIC]}
+    single = {m: float(value[f"table1.{m}"]) for m in TRACKING_METRICS}
+    single[CIRCLE_METRIC] = float(value[f"circle.{CIRCLE_METRIC}"])
+    spread = {m: abs(float(multibody[m]) / single[m] - 1.0) for m in single}
+    assert 0.5 * TOLERANCE < max(spread.values()) <= TOLERANCE, spread

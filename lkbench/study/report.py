@@ -139,7 +139,7 @@ def read_calibration(folder: Path) -> CalibrationTables | None:
             if (folder / name).is_file()}
 
 
-def _hypotheses(calibration: pd.DataFrame) -> list[str]:
+def hypotheses_lines(calibration: pd.DataFrame) -> list[str]:
     """Rows "| hypothesis | L | chi^2 | ... |" from calibration.csv's hypothesis rows."""
     rows = calibration[calibration["item"].str.startswith("hypothesis.")]
     values: dict[str, dict[str, str]] = {}
@@ -158,7 +158,7 @@ def _hypotheses(calibration: pd.DataFrame) -> list[str]:
     return lines
 
 
-def _readings(readings: pd.DataFrame) -> list[str]:
+def readings_lines(readings: pd.DataFrame) -> list[str]:
     """The fitted readings of y_e max and t_s beside the ones the paper's words name."""
     lines = ["| metric | paper's word → reading | fitted reading | paper | fit | fitted run "
              "read by the word | best fit read by the words |",
@@ -201,14 +201,14 @@ def calibration_section(calibration: CalibrationTables | None) -> str:
     lines += ["", "**Hypotheses on every cubic number** (z = (model − paper)/σ, σ from the "
               "printed digits, the seed spread and ρ × the effect; supported: χ² passes at "
               "the significance above; critical ρ: the smallest tolerance at which the "
-              "fitted values pass):", "", *_hypotheses(table), "",
+              "fitted values pass):", "", *hypotheses_lines(table), "",
               f"Verdict: **{verdict}** (the supported hypothesis with fewest fitted lengths, "
               "unless more lengths lower χ² by more than the χ² quantile of their number: a "
               "likelihood-ratio test; `scenarios` scores the scenarios' own settings and is "
               "not a candidate).\n"]
     if "calibration_readings" in calibration:
         lines += ["**Readings against the paper's words** (Sec. 4.2: \"settling time t_s, "
-                  "lateral overshoot\"):", "", *_readings(calibration["calibration_readings"]),
+                  "lateral overshoot\"):", "", *readings_lines(calibration["calibration_readings"]),
                   ""]
     return "\n".join(lines)
 
