@@ -559,7 +559,7 @@ def calibrate_command(
     fit = cal.calibrate(plant, space, tolerance=tolerance)
     wall = time.perf_counter() - start
     table = cal.calibration_table(fit)
-    shown = Table(title=f"calibration on {plant} (objective: sum of squared relative residuals)")
+    shown = Table(title=f"calibration on {plant} (objective: chi^2 of z = (model - paper) / sigma)")
     for column in table.columns:
         shown.add_column(column, justify="left" if column in ("item", "kind") else "right")
     for row in table.itertuples(index=False):

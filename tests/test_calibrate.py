@@ -254,16 +254,18 @@ def test_cli_writes_a_table_that_reproduces_its_own_numbers(cli, tmp_path, evalu
     tolerance = float(table.loc["rule.tolerance", "value"])
     effect = np.where(evidence["ratio"], (evidence["paper"] - 1).abs(), evidence["paper"].abs())
     sigma = np.sqrt(evidence["half_unit"]**2 + evidence["seed_sd"]**2 + (tolerance * effect)**2)
-    np.testing.assert_allclose(evidence["sigma"], sigma, rtol=1e-5)
+    # the CSV keeps 6 digits: a ratio's effect |paper - 1| and a ratio's model - paper keep
+    # fewer (sigma to ~3e-4 relative, z to ~0.01)
+    np.testing.assert_allclose(evidence["sigma"], sigma, rtol=2e-3)
     np.testing.assert_allclose(evidence["z"], (evidence["model"] - evidence["paper"]) / sigma,
-                               rtol=1e-4, atol=1e-5)
+                               rtol=2e-3, atol=0.01)
     for name, rows in evidence.groupby("hypothesis"):
         used = rows[rows["evaluable"]]
         assert float(table.loc[f"hypothesis.{name}.chi_square", "value"]) == pytest.approx(
-            (used["z"]**2).sum(), rel=1e-4)
+            (used["z"]**2).sum(), rel=2e-3)
         dof = int(table.loc[f"hypothesis.{name}.dof", "value"])
         assert float(table.loc[f"hypothesis.{name}.p_value", "value"]) == pytest.approx(
-            chi2.sf((used["z"]**2).sum(), dof), rel=1e-3, abs=1e-12)
+            chi2.sf((used["z"]**2).sum(), dof), rel=1e-2, abs=1e-12)
     # each group answers to its own tables only; Table 4's group repeats the circle row
     assert all(row.table in row.group.split("+") for row in evidence.itertuples())
     counts = evidence.groupby("hypothesis").size()
