@@ -507,9 +507,10 @@ def design_command(
     if as_json:
         sys.stdout.write(json.dumps(report, indent=2) + "\n")
         return
-    for key in ("gamma_opt", "gamma", "closed_loop_hinf_norm", "controller_order",
-                "controller_strictly_proper", "controller_stable", "closed_loop_stable",
-                "sampled_loop_stable", "solve_time_s"):
+    for key in ("backoff", "gamma_opt", "gamma", "closed_loop_hinf_norm",
+                "paper_closed_loop_hinf_norm", "controller_order", "controller_strictly_proper",
+                "controller_stable", "closed_loop_stable", "sampled_loop_stable",
+                "vehicle_loop_slowest_mode_rad_s", "solve_time_s"):
         stdout.print(f"{key:28s} {report[key]}")
     for key in ("controller_poles", "closed_loop_poles"):
         poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in report[key])
