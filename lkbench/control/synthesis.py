@@ -23,6 +23,7 @@ the back-off used. Otherwise ``SynthesisError`` names the failed check and the o
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import control as ct
@@ -178,7 +179,7 @@ def reduced(
 
 
 def _split(
-    a: np.ndarray, b: np.ndarray, c: np.ndarray, keep
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, keep: Callable[[complex], bool]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """(A, B, C) of the modes ``keep`` selects, and (A, B, C) of the others, decoupled."""
     schur, basis, kept = sla.schur(a, output="real", sort=lambda re, im: keep(complex(re, im)))
