@@ -121,32 +121,45 @@ def test_seed_in_the_overrides_of_a_sweep_is_refused(tmp_path):
         load_sweep(str(path), ["cubic"], ["seed=4"])
 
 
-def test_a_million_points_are_refused_at_once(cli, tmp_path):
+def test_a_million_points_are_refused_at_once(cli, tmp_path, monkeypatch):
+    """Counted, not expanded: no point is built (counted by its validation, not timed)."""
+    import lkbench.study.sweep_spec as sweep_spec
+
+    built = []
+    validate_point = sweep_spec._validate_point
+    monkeypatch.setattr(sweep_spec, "_validate_point",
+                        lambda *args: built.append(1) or validate_point(*args))
     values = ", ".join(f"{0.001 * i:.3f}" for i in range(1000))
     path = tmp_path / "sweep.toml"
     path.write_text(SWEEP.replace('"noise.yaw_deg" = [0.0, 0.5]',
                                   f'"noise.yaw_deg" = [{values}]\n'
                                   f'"noise.position_m" = [{values}]'))
     out = tmp_path / "out"
-    start = time.perf_counter()
     result = cli("sweep", str(path), "--out", str(out))
-    assert time.perf_counter() - start < 5.0  # counted, not expanded
+    assert built == []
     assert_clean_failure(result, f"{path}: grid: 1000000 points x 2 runs each (controllers x "
                          f"seeds) make 2000000 runs; at most {MAX_RUNS:,} in one sweep", out)
 
 
 def test_twenty_thousand_points_expand_in_linear_time(tmp_path):
-    """Before: a list search per point (quadratic), 11 s for 20 000 points."""
-    values = ", ".join(f"{0.01 * i:.2f}" for i in range(200))
-    path = tmp_path / "sweep.toml"
-    path.write_text(SWEEP.replace("seeds = [0, 1]", "seeds = [0]").replace(
-        '"noise.yaw_deg" = [0.0, 0.5]', f'"noise.yaw_deg" = [{values}]\n'
-        '"perturbation.added_mass_kg" = [' + ", ".join(f"{i}.0" for i in range(100)) + "]"))
-    start = time.perf_counter()
-    sweep = load_sweep(str(path), ["cubic"])
-    elapsed = time.perf_counter() - start
-    assert len(sweep.runs) == len({run.run_id for run in sweep.runs}) == 20_000
-    assert elapsed < 10.0, elapsed  # about 2 s on one core
+    """Before: a list search per point (quadratic), 11 s for 20 000 points. The CPU time of
+    20 000 points over that of 5 000, in this process: 4 if linear, 16 if quadratic (no
+    clock bound: the machine may be loaded)."""
+    def cpu_seconds(masses: int) -> float:
+        values = ", ".join(f"{0.01 * i:.2f}" for i in range(200))
+        path = tmp_path / f"sweep_{masses}.toml"
+        path.write_text(SWEEP.replace("seeds = [0, 1]", "seeds = [0]").replace(
+            '"noise.yaw_deg" = [0.0, 0.5]', f'"noise.yaw_deg" = [{values}]\n'
+            '"perturbation.added_mass_kg" = ['
+            + ", ".join(f"{i}.0" for i in range(masses)) + "]"))
+        start = time.process_time()
+        sweep = load_sweep(str(path), ["cubic"])
+        elapsed = time.process_time() - start
+        assert len(sweep.runs) == len({run.run_id for run in sweep.runs}) == 200 * masses
+        return elapsed
+
+    ratio = cpu_seconds(100) / cpu_seconds(25)
+    assert ratio < 8.0, ratio
 
 
 # --- bounded numbers --------------------------------------------------------------------
