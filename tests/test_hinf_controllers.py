@@ -130,7 +130,7 @@ def test_design_is_cached_and_so_is_a_failure(context, monkeypatch):
         with pytest.raises(LkbenchError) as error:
             hinf.design(hinf.design_spec(hinf.HEADING, failing))
         errors.append(error.value)
-    assert len(calls) == 2 and errors[0] is errors[1]
+    assert len(calls) == 2 and str(errors[0]) == str(errors[1]) and errors[0] is not errors[1]
 
 
 def test_wrong_step_is_refused(context):

@@ -19,6 +19,7 @@ class SynthesisError(LkbenchError):
 
     def __init__(self, check: str, message: str) -> None:
         self.check = check
+        self.detail = message
         super().__init__(f"H-infinity synthesis failed ({check}): {message}")
 
 

@@ -18,8 +18,8 @@ own output (``anti_windup_gain``).
   is pinned at DC and leaves the controller free, so the member is chosen by one stated
   parameter, ``offset_emphasis`` (W_ye × that factor in the entropy criterion; it does not
   change γ_opt), calibrated to the paper's proposed lane-change row (docs/control.md);
-  its modes slower than ``PROPOSED_SLOW_FLOOR`` (the weights' near-integrators, 1000 s)
-  are removed.
+  its modes slower than ``PROPOSED_SLOW_FLOOR`` (those the weights' near-integrators
+  bring, ~1000 s) are removed.
 
 Options (scenario table ``[controllers.<name>]``): ``backoff`` (γ = γ_opt (1 + backoff),
 default 0.05; larger ones follow automatically if a check fails), ``anti_windup``
@@ -61,8 +61,9 @@ OFFSET_EMPHASIS = 34.0
 """Default ``offset_emphasis`` of ``proposed_hinf`` [-], fitted to the paper's Table 1 row
 (``lkbench.study.proposed_fit``; docs/control.md)."""
 PROPOSED_SLOW_FLOOR = 0.05
-"""[rad/s] Modes of the proposed controller slower than this are removed: the copies of the
-weights' near-integrators (−0.001 rad/s), which cannot act within a run."""
+"""[rad/s] Modes of the proposed controller slower than this (a time constant of 20 s) are
+removed: the modes the weights' near-integrators 1/(s + 0.001) bring (−0.001 and
+−0.0015 rad/s at 22 m/s, L = 54 m), far too slow to act within a run."""
 FALLBACK_BACKOFFS = (0.1, 0.2, 0.5, 1.0)
 """Back-offs tried after the design's own when a check fails (synthesis.SynthesisOptions)."""
 
@@ -173,15 +174,17 @@ def design_spec(
 
 def design(spec: DesignSpec) -> SynthesisResult:
     """The verified continuous-time design, sampled-data loop included (cached by ``spec``,
-    a failure too: its ``SynthesisError`` is raised again without solving)."""
+    a failure too: a fresh ``SynthesisError`` with the same check and message is raised
+    without solving again)."""
     outcome = _design_outcome(spec)
-    if isinstance(outcome, SynthesisError):
-        raise outcome
+    if isinstance(outcome, tuple):
+        raise SynthesisError(*outcome)
     return outcome
 
 
 @functools.lru_cache(maxsize=64)
-def _design_outcome(spec: DesignSpec) -> SynthesisResult | SynthesisError:
+def _design_outcome(spec: DesignSpec) -> SynthesisResult | tuple[str, str]:
+    """The design, or the (check, message) of its failure."""
     backoffs = (spec.backoff, *(b for b in FALLBACK_BACKOFFS if b > spec.backoff))
     options = SynthesisOptions(
         backoffs=backoffs,
@@ -193,7 +196,7 @@ def _design_outcome(spec: DesignSpec) -> SynthesisResult | SynthesisError:
             spec.plant(), options, spec.control_dt, gamma_lower_bound(spec.paper_plant())
         )
     except SynthesisError as exc:
-        return exc
+        return exc.check, exc.detail
 
 
 def clear_design_caches() -> None:

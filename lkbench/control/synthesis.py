@@ -128,6 +128,9 @@ def synthesize(
         except SynthesisError as exc:
             failures.append(exc)
             continue
+        except (np.linalg.LinAlgError, ValueError) as exc:  # a Schur, Sylvester or norm solve
+            failures.append(SynthesisError("numerics", f"at back-off {backoff:g}: {exc}"))
+            continue
         timings["verification"] = time.process_time() - start
         return SynthesisResult(
             controller=controller,
@@ -147,8 +150,7 @@ def synthesize(
     last = failures[-1]
     raise SynthesisError(
         last.check,
-        f"{str(last).split(': ', 1)[1]} (back-offs tried: {tried}; options: backoff, "
-        "allow_unstable_controller)",
+        f"{last.detail} (back-offs tried: {tried}; options: backoff, allow_unstable_controller)",
     )
 
 
@@ -159,30 +161,35 @@ def reduced(
     form; the residualised fast modes; the removed slow modes).
 
     The modes are separated by an ordered real Schur form and a Sylvester equation (block
-    diagonalisation). Fast modes are residualised: their DC contribution −C_f A_f⁻¹ B_f
-    joins D. Slow modes are truncated: over a run they are constant, and the verification
-    that follows checks the bound without them.
+    diagonalisation); the modes reported are the eigenvalues of the blocks split off. Fast
+    modes are residualised: their DC contribution −C_f A_f⁻¹ B_f joins D. Slow modes are
+    truncated (their small residues act on a time scale of ~1000 s); the verification that
+    follows checks the bound without them.
     """
     a, b, c, d = (np.asarray(m, dtype=float) for m in (controller.A, controller.B,
                                                        controller.C, controller.D))
-    poles = np.linalg.eigvals(a)
     fast_limit = np.inf if nyquist is None else nyquist
     slow_limit = 0.0 if slow_floor is None else slow_floor
-    fast = np.sort_complex(poles[np.abs(poles) > fast_limit])
-    slow = np.sort_complex(poles[np.abs(poles) < slow_limit])
-    if fast.size:
-        a, b, c, (a_f, b_f, c_f) = _split(a, b, c, lambda p: abs(p) <= fast_limit)
+    a, b, c, (a_f, b_f, c_f) = _split(a, b, c, lambda p: abs(p) <= fast_limit)
+    if a_f.size:
         d = d - c_f @ np.linalg.solve(a_f, b_f)
-    if slow.size:
-        a, b, c, _ = _split(a, b, c, lambda p: abs(p) >= slow_limit)
+    a, b, c, (a_s, _, _) = _split(a, b, c, lambda p: abs(p) >= slow_limit)
+    fast, slow = (np.sort_complex(np.linalg.eigvals(m)) if m.size else np.array([])
+                  for m in (a_f, a_s))
     return balanced_realization(ct.ss(a, b, c, d)), fast, slow
 
 
 def _split(
     a: np.ndarray, b: np.ndarray, c: np.ndarray, keep: Callable[[complex], bool]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """(A, B, C) of the modes ``keep`` selects, and (A, B, C) of the others, decoupled."""
+    """(A, B, C) of the modes ``keep`` selects, and (A, B, C) of the others, decoupled
+    (a part without modes has zero states; a split that keeps everything leaves A, B, C as
+    they are)."""
+    n = a.shape[0]
     schur, basis, kept = sla.schur(a, output="real", sort=lambda re, im: keep(complex(re, im)))
+    if kept in (0, n):
+        empty = (np.zeros((0, 0)), np.zeros((0, b.shape[1])), np.zeros((c.shape[0], 0)))
+        return (a, b, c, empty) if kept == n else (*empty, (a, b, c))
     b_t, c_t = basis.T @ b, c @ basis
     a11, a12, a22 = schur[:kept, :kept], schur[:kept, kept:], schur[kept:, kept:]
     coupling = sla.solve_sylvester(a11, -a22, -a12)
@@ -203,7 +210,7 @@ def balanced_realization(system: ct.StateSpace) -> ct.StateSpace:
     observability = sla.solve_continuous_lyapunov(a.T, -c.T @ c)
     lc, lo = _root(controllability), _root(observability)
     u_svd, hsv, vt_svd = np.linalg.svd(lo.T @ lc)
-    if hsv[-1] <= 0.0:
+    if hsv[-1] <= 1e-12 * hsv[0]:  # not minimal: the balancing would divide by ~0
         return system
     scale = np.diag(hsv**-0.5)
     left, right = scale @ u_svd.T @ lo.T, lc @ vt_svd.T @ scale
