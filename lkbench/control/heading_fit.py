@@ -8,7 +8,7 @@ needs; the paper's own H∞ weights (Eq. 24) integrate beta_e instead (docs/resu
 
 The defaults are fitted to two numbers of the paper's heading column (Tables 3-4):
 k to the nominal circle offset |y_e mean| 0.2332 m, then omega to the delta STD
-0.0574 deg under +-1 deg yaw noise (``benchmarks/fit_heading_paper.py``). It is a
+0.0574 deg under +-1 deg yaw noise (``python -m examples.heading_paper_fit``). It is a
 reference for which law the paper's numbers behave like, not the paper's design.
 """
 

@@ -115,12 +115,12 @@ def synthesize(
     gamma_opt = riccati.gamma_optimal(plant, gamma_lower)
     timings = {"gamma_opt": time.process_time() - start}
     failures: list[SynthesisError] = []
+    nyquist = np.pi / sample_time if sample_time else None
     for backoff in opts.backoffs:
         gamma = gamma_opt * (1.0 + backoff)
         start = time.process_time()
         try:
             central = riccati.central_controller(plant, gamma)
-            nyquist = np.pi / sample_time if sample_time else None
             controller, fast, slow = reduced(central, nyquist, opts.slow_mode_floor)
             timings["controller"] = time.process_time() - start
             start = time.process_time()

@@ -19,8 +19,8 @@ import pandas as pd
 from lkbench.control.hinf import PROPOSED
 from lkbench.data import paper_dir
 from lkbench.scenario.config import load_scenario
-from lkbench.sim.loop import RunSetup, simulate
-from lkbench.sim.metrics import compute_metrics, settings_for
+from lkbench.sim.loop import RunSetup
+from lkbench.sim.runner import run_one
 
 METRICS = ("delta_max_deg", "t_s_s", "y_e_max_m", "yaw_rate_max_deg_s", "a_y_max_m_s2")
 BRACKET = (1.0, 1000.0)
@@ -64,8 +64,7 @@ def lane_change_metrics(offset_emphasis: float, plant: str = "single_track") -> 
     scenario = load_scenario(
         "lane_change", [f"controllers.{PROPOSED}.offset_emphasis={offset_emphasis!r}"]
     )
-    frame = simulate(scenario, RunSetup(plant, PROPOSED, 0))
-    metrics = compute_metrics(frame, settings_for(scenario))
+    metrics = run_one(scenario, RunSetup(plant, PROPOSED, 0)).metrics
     return {m: float(metrics[m]) for m in METRICS}
 
 
